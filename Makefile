@@ -1,0 +1,33 @@
+# The two set-up commands of the README (each creates .venv from the package registries when it
+# is missing): `make demo` runs the main job, `make test` runs the tests.  `make bench` measures.
+PYTHON ?= python3.11
+VENV   ?= .venv
+PY      = $(VENV)/bin/python
+# The venv root is an ament prefix (ROS 2 Jazzy wheels put share/<pkg>/ there).
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export PYTHONDONTWRITEBYTECODE := 1
+OUT ?= out
+
+.PHONY: demo test test-all bench venv clean
+
+$(VENV)/.stamp: requirements.txt setup.py
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install -r requirements.txt
+	$(PY) -m pip install --no-deps -e .
+	touch $@
+
+venv: $(VENV)/.stamp
+
+demo: $(VENV)/.stamp
+	$(PY) -m vehicle_passenger period1
+
+test: $(VENV)/.stamp
+	$(PY) -m pytest -q -p no:cacheprovider
+
+bench: $(VENV)/.stamp
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build install log $(OUT)

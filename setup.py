@@ -1,0 +1,31 @@
+"""ament_python package: `colcon build` installs the executables into lib/vehicle_passenger,
+the ament index marker, package.xml and config/ into share/vehicle_passenger."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "vehicle_passenger"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*", "bench"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml"],
+    zip_safe=True,
+    maintainer="vehicle_passenger developers",
+    maintainer_email="dev@vehicle-passenger.invalid",
+    description="Passenger impact dynamics in a vehicle on rough terrain (ROS 2 Jazzy).",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "vehicle-passenger = vehicle_passenger.cli:main",
+        ],
+    },
+)

@@ -1,0 +1,367 @@
+"""Model parameters: the one table of public names, units and limits, and their loading.
+
+The names are the public ones of DESIGN.md; they are the ROS parameter names, the YAML keys of
+``config/*.yaml`` (ROS 2 parameters files, ``/**: ros__parameters:``) and the ``--set NAME=VALUE``
+names of the command line.  :data:`PARAMETER_SPECS` is the single source for all of them: the
+nodes declare their ROS parameters from it and the README table is generated from it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+#: Standard gravity used by Eqs. (7)-(13), m/s^2.  The paper does not state its value.
+GRAVITY = 9.81
+
+
+class ParameterError(ValueError):
+    """A parameter (or an input such as an initial state) is invalid.
+
+    ``problems`` lists ``(name, reason)`` pairs, one per bad value; ``str()`` gives them on one
+    line, which is what the command line prints.
+    """
+
+    def __init__(self, problems: Iterable[tuple[str, str]]):
+        self.problems = tuple(problems)
+        super().__init__("; ".join(f"{name}: {reason}" for name, reason in self.problems))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.problems)
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """Description of one public parameter (see DESIGN.md)."""
+
+    name: str
+    symbol: str  # the paper's symbol
+    unit: str
+    description: str
+    default: float  # the paper's Section 4 value (``config/paper.yaml``)
+    minimum: float = -math.inf
+    maximum: float = math.inf
+    #: ``True``: the value must be strictly greater than ``minimum``
+    exclusive_minimum: bool = False
+
+    def check(self, value: Any) -> str | None:
+        """Return the reason ``value`` is not acceptable, or ``None`` if it is."""
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"must be a number, got {value!r}"
+        value = float(value)
+        if math.isnan(value) or math.isinf(value):
+            return f"must be finite, got {value!r}"
+        if self.exclusive_minimum and value <= self.minimum:
+            return f"must be > {self.minimum:g} {self.unit}, got {value!r}".replace(" –", "")
+        if value < self.minimum:
+            return f"must be >= {self.minimum:g} {self.unit}, got {value!r}".replace(" –", "")
+        if value > self.maximum:
+            return f"must be <= {self.maximum:g} {self.unit}, got {value!r}".replace(" –", "")
+        return None
+
+
+_P = ParameterSpec
+#: Every public model parameter, in the order of DESIGN.md.
+PARAMETER_SPECS: tuple[ParameterSpec, ...] = (
+    _P("chassis_mass", "M", "kg", "chassis mass", 1200.0, 0.0, exclusive_minimum=True),
+    _P("chassis_inertia", "J_M", "kg m²", "chassis pitch moment of inertia about its mass centre",
+       2500.0, 0.0, exclusive_minimum=True),
+    _P("front_stiffness", "K1", "N/m", "front suspension stiffness", 30e3, 0.0,
+       exclusive_minimum=True),
+    _P("rear_stiffness", "K2", "N/m", "rear suspension stiffness", 40e3, 0.0,
+       exclusive_minimum=True),
+    _P("front_damping", "C1", "N s/m", "front suspension damping", 4e3, 0.0),
+    _P("rear_damping", "C2", "N s/m", "rear suspension damping", 4e3, 0.0),
+    _P("half_wheelbase", "b", "m", "distance from the chassis mass centre to each axle "
+       "(not given in the paper; 1.1 reproduces its chassis eigenvalues)", 1.1, 0.0,
+       exclusive_minimum=True),
+    _P("passenger_mass", "m", "kg", "lumped passenger mass", 150.0, 0.0, exclusive_minimum=True),
+    _P("bar_length", "L", "m", "length of the passenger bar (pivot to mass)", 0.6, 0.0,
+       exclusive_minimum=True),
+    _P("seat_stiffness", "K3", "N m/rad", "torsional seat stiffness", 400.0, 0.0),
+    _P("seat_damping", "C3", "N m s/rad", "torsional seat damping (0 in Fig. 2, 100 in Fig. 3)",
+       0.0, 0.0),
+    _P("front_wall", "a1", "m", "distance from the pivot to the front wall (wall 1)", 0.5, 0.0,
+       exclusive_minimum=True),
+    _P("rear_wall", "a2", "m", "distance from the pivot to the rear wall (wall 2)", 0.3, 0.0,
+       exclusive_minimum=True),
+    _P("front_restitution", "μ1", "–", "coefficient of restitution at the front wall", 0.8, 0.0,
+       1.0),
+    _P("rear_restitution", "μ2", "–", "coefficient of restitution at the rear wall", 0.8, 0.0,
+       1.0),
+    _P("amplitude", "A", "m", "road amplitude of Eq. (3)", 0.4, 0.0),
+    _P("wavelength", "B", "m", "road wavelength", 10.0, 0.0, exclusive_minimum=True),
+    _P("speed", "v", "m/s", "vehicle speed", 10.0, 0.0, exclusive_minimum=True),
+)
+PARAMETER_NAMES: tuple[str, ...] = tuple(spec.name for spec in PARAMETER_SPECS)
+SPECS_BY_NAME: dict[str, ParameterSpec] = {spec.name: spec for spec in PARAMETER_SPECS}
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """The model's parameters, SI units, with the public names of DESIGN.md.
+
+    Construct with :func:`make_parameters` (validated) or :func:`load_parameters`; the defaults
+    are the paper's Section 4 set with ``half_wheelbase`` = 1.1 m and A = 0.4 m, C3 = 0.
+    """
+
+    chassis_mass: float = 1200.0
+    chassis_inertia: float = 2500.0
+    front_stiffness: float = 30e3
+    rear_stiffness: float = 40e3
+    front_damping: float = 4e3
+    rear_damping: float = 4e3
+    half_wheelbase: float = 1.1
+    passenger_mass: float = 150.0
+    bar_length: float = 0.6
+    seat_stiffness: float = 400.0
+    seat_damping: float = 0.0
+    front_wall: float = 0.5
+    rear_wall: float = 0.3
+    front_restitution: float = 0.8
+    rear_restitution: float = 0.8
+    amplitude: float = 0.4
+    wavelength: float = 10.0
+    speed: float = 10.0
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    # Derived quantities used throughout (the paper's symbols).
+    @property
+    def omega(self) -> float:
+        """Ground excitation frequency ω = 2πv/B, rad/s."""
+        return 2.0 * math.pi * self.speed / self.wavelength
+
+    @property
+    def period(self) -> float:
+        """Ground excitation period T = 2π/ω = B/v, s."""
+        return self.wavelength / self.speed
+
+    @property
+    def front_wall_angle(self) -> float:
+        """Θ_r1 = arcsin(a1/L) > 0, Eq. (16), rad."""
+        return math.asin(self.front_wall / self.bar_length)
+
+    @property
+    def rear_wall_angle(self) -> float:
+        """Θ_r2 = -arcsin(a2/L) < 0, Eq. (16), rad."""
+        return -math.asin(self.rear_wall / self.bar_length)
+
+    def replace(self, **changes: Any) -> "Parameters":
+        """A copy with some values changed (validated; unknown names are rejected)."""
+        return make_parameters(self, **changes)
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: float(getattr(self, name)) for name in PARAMETER_NAMES}
+
+
+def validate(params: Parameters) -> None:
+    """Raise :class:`ParameterError` with one reason per bad value.  Nothing is clamped."""
+    problems = []
+    for spec in PARAMETER_SPECS:
+        reason = spec.check(getattr(params, spec.name))
+        if reason:
+            problems.append((spec.name, reason))
+    if not problems:
+        for wall in ("front_wall", "rear_wall"):
+            if getattr(params, wall) >= params.bar_length:
+                problems.append((wall, f"must be < bar_length = {params.bar_length!r} m (the bar "
+                                 f"reaches the wall only if a < L), got {getattr(params, wall)!r}"))
+    if problems:
+        raise ParameterError(problems)
+
+
+def _unknown(name: str, known: Iterable[str]) -> tuple[str, str]:
+    close = difflib.get_close_matches(name, list(known), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return (name, f"unknown parameter{hint}")
+
+
+def make_parameters(base: Parameters | None = None, /, **values: Any) -> Parameters:
+    """Parameters from ``base`` (default: the paper's set) with ``values`` overriding by name."""
+    unknown = [_unknown(name, PARAMETER_NAMES) for name in values if name not in SPECS_BY_NAME]
+    if unknown:
+        raise ParameterError(unknown)
+    problems = [(name, SPECS_BY_NAME[name].check(value)) for name, value in values.items()]
+    problems = [(name, reason) for name, reason in problems if reason]
+    if problems:
+        raise ParameterError(problems)
+    fields = (base or Parameters()).as_dict()
+    fields.update({name: float(value) for name, value in values.items()})
+    return Parameters(**fields)
+
+
+def parse_assignment(text: str) -> tuple[str, float]:
+    """Parse one ``NAME=VALUE`` of ``--set``; the value is a float."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise ParameterError([(text, "expected NAME=VALUE")])
+    try:
+        number = float(value)
+    except ValueError:
+        raise ParameterError([(name, f"must be a number, got {value.strip()!r}")]) from None
+    return name, number
+
+
+@dataclass(frozen=True)
+class ParameterFile:
+    """The ``ros__parameters`` of a ROS 2 parameters file, with the line of each key."""
+
+    path: Path
+    values: dict[str, Any]
+    lines: dict[str, int]
+
+
+def read_parameters_file(path: str | Path) -> ParameterFile:
+    """Read a ROS 2 parameters YAML file (``NODE: ros__parameters: {...}``).
+
+    Every node section is merged in file order (``/**`` applies to all nodes).  Errors name the
+    file and the line: a missing file, malformed YAML, or a layout that is not a parameters file.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ParameterError([("--params", f"cannot read {str(path)!r}: {exc.strerror}")]) from None
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "somewhere"
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ParameterError([(f"{path}", f"{where}: malformed YAML: {problem}")]) from None
+
+    def fail(node: Any, reason: str) -> ParameterError:
+        return ParameterError([(f"{path}", f"line {node.start_mark.line + 1}: {reason}")])
+
+    values: dict[str, Any] = {}
+    lines: dict[str, int] = {}
+    if root is None:
+        return ParameterFile(path, values, lines)
+    if not isinstance(root, yaml.MappingNode):
+        raise fail(root, "expected a mapping of node names to {ros__parameters: ...}")
+    for node_key, node_value in root.value:
+        if not isinstance(node_value, yaml.MappingNode):
+            raise fail(node_value, f"node {node_key.value!r}: expected 'ros__parameters:'")
+        sections = {k.value: v for k, v in node_value.value}
+        if "ros__parameters" not in sections:
+            raise fail(node_value, f"node {node_key.value!r}: expected 'ros__parameters:'")
+        section = sections["ros__parameters"]
+        if not isinstance(section, yaml.MappingNode):
+            raise fail(section, "ros__parameters must be a mapping of names to values")
+        for key, value in section.value:
+            if not isinstance(value, yaml.ScalarNode) and not isinstance(value, yaml.SequenceNode):
+                raise fail(value, f"{key.value}: expected a value")
+            loaded = yaml.safe_load(yaml.serialize(value))
+            values[key.value] = loaded
+            lines[key.value] = value.start_mark.line + 1
+    return ParameterFile(path, values, lines)
+
+
+def parameters_from_mapping(values: Mapping[str, Any], *, extra_names: Iterable[str] = (),
+                            lines: Mapping[str, int] | None = None,
+                            source: str = "") -> tuple[Parameters, dict[str, Any]]:
+    """Split ``values`` into model :class:`Parameters` and the other known names.
+
+    Names in ``extra_names`` (node parameters such as ``sample_rate``) are returned untouched;
+    any other unknown name is an error.  Reasons name the file line when ``lines`` is given.
+    """
+    extra_names = set(extra_names)
+    lines = lines or {}
+
+    def where(name: str) -> str:
+        return f" ({source} line {lines[name]})" if name in lines else ""
+
+    problems = []
+    model: dict[str, Any] = {}
+    rest: dict[str, Any] = {}
+    for name, value in values.items():
+        if name in SPECS_BY_NAME:
+            reason = SPECS_BY_NAME[name].check(value)
+            if reason:
+                problems.append((name, reason + where(name)))
+            model[name] = value
+        elif name in extra_names:
+            rest[name] = value
+        else:
+            problem = _unknown(name, [*PARAMETER_NAMES, *extra_names])
+            problems.append((problem[0], problem[1] + where(name)))
+    if problems:
+        raise ParameterError(problems)
+    try:
+        return make_parameters(**model), rest
+    except ParameterError as exc:
+        raise ParameterError([(name, reason + where(name)) for name, reason in exc.problems])
+
+
+def load_parameters(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None,
+                    *, extra_names: Iterable[str] = ()) -> Parameters:
+    """Parameters from a ROS 2 parameters file (default ``config/paper.yaml``) and overrides.
+
+    >>> load_parameters(overrides={"amplitude": 0.1}).amplitude
+    0.1
+    """
+    return load_parameters_and_extras(path, overrides, extra_names=extra_names)[0]
+
+
+def load_parameters_and_extras(path: str | Path | None = None,
+                               overrides: Mapping[str, Any] | None = None, *,
+                               extra_names: Iterable[str] = ()
+                               ) -> tuple[Parameters, dict[str, Any]]:
+    """Like :func:`load_parameters`, also returning the values of ``extra_names`` found."""
+    file = read_parameters_file(path or default_parameters_file())
+    merged = dict(file.values)
+    lines = dict(file.lines)
+    for name, value in (overrides or {}).items():
+        merged[name] = value
+        lines.pop(name, None)
+    return parameters_from_mapping(merged, extra_names=extra_names, lines=lines,
+                                   source=str(file.path))
+
+
+def default_parameters_file() -> Path:
+    """The packaged ``config/paper.yaml`` (source tree, installed share/ or ament prefix)."""
+    here = Path(__file__).resolve()
+    candidates = [here.parents[2] / "config" / "paper.yaml"]
+    try:  # installed with colcon / pip: share/vehicle_passenger/config
+        import sys
+
+        candidates.append(Path(sys.prefix) / "share" / "vehicle_passenger" / "config" / "paper.yaml")
+    except Exception:  # pragma: no cover
+        pass
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise ParameterError([("--params", "the packaged config/paper.yaml was not found; "
+                           "pass --params FILE")])
+
+
+def parameter_table_markdown() -> str:
+    """The README's parameter table, generated from :data:`PARAMETER_SPECS`."""
+    rows = ["| name | paper | unit | paper value (Sec. 4) | range | meaning |",
+            "|---|---|---|---|---|---|"]
+    for spec in PARAMETER_SPECS:
+        low = ">" if spec.exclusive_minimum else "≥"
+        rng = f"{low} {spec.minimum:g}"
+        if math.isfinite(spec.maximum):
+            rng = f"[{spec.minimum:g}, {spec.maximum:g}]"
+        rows.append(f"| `{spec.name}` | {spec.symbol} | {spec.unit} | {spec.default:g} | {rng} "
+                    f"| {spec.description} |")
+    rows.append("")
+    rows.append("Also: `front_wall`, `rear_wall` < `bar_length`. "
+                f"Gravity g = {GRAVITY} m/s² (fixed).")
+    return "\n".join(rows)
+
+
+assert tuple(f.name for f in dataclasses.fields(Parameters)) == PARAMETER_NAMES
+assert all(getattr(Parameters, s.name) == s.default or s.name == "amplitude"
+           for s in PARAMETER_SPECS)

@@ -1,0 +1,274 @@
+"""The passenger: Eq. (13) between impacts in closed form, and the impact law, Eq. (18).
+
+In the relative angle Θ = θ - ψ (Eq. 1), Eq. (13) ``mL²θ̈ + C3 θ̇ + (K3 - mgL) θ = C3 ψ̇ + K3 ψ``
+becomes
+
+    mL² Θ̈ + C3 Θ̇ + k Θ = F(t),        k = K3 - mgL,   F = mgL ψ - mL² ψ̈,
+
+a linear oscillator driven by the chassis pitch.  For any pitch that is an exponential-polynomial
+signal (:mod:`.signals`) the particular solution Θ_p is one too (A1 sin ωt + A2 cos ωt + A3 of
+Eq. 17 for the paper's steady pitch), and the flight from ``Θ(t0) = Θ0, Θ̇(t0) = Θ̇0`` is
+
+    Θ(t) = Θ_p(t) + φ0(t - t0) (Θ0 - Θ_p(t0)) + φ1(t - t0) (Θ̇0 - Θ̇_p(t0)),
+
+with φ0, φ1 the fundamental solutions of the homogeneous equation (φ0(0) = 1, φ0'(0) = 0,
+φ1(0) = 0, φ1'(0) = 1).  This is Eqs. (20)-(21) (``A4 e^{λ1 τ} + A5 e^{λ2 τ}``) written so that it
+stays accurate for distinct real, repeated and complex roots λ1,2 of Eq. (A.10) alike.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+from .parameters import GRAVITY, Parameters, ParameterError
+from .signals import CompiledSignal, Mode, Signal
+
+FRONT_WALL = 1  #: wall 1, Θ_r1 = arcsin(a1/L) > 0
+REAR_WALL = 2   #: wall 2, Θ_r2 = -arcsin(a2/L) < 0
+WALL_NAMES = {FRONT_WALL: "front_wall", REAR_WALL: "rear_wall"}
+
+
+@dataclass(frozen=True)
+class Passenger:
+    """The passenger bar and its walls (SI units)."""
+
+    mass: float
+    bar_length: float
+    seat_stiffness: float
+    seat_damping: float
+    front_wall_angle: float
+    rear_wall_angle: float
+    front_restitution: float
+    rear_restitution: float
+
+    @classmethod
+    def from_parameters(cls, p: Parameters) -> "Passenger":
+        return cls(p.passenger_mass, p.bar_length, p.seat_stiffness, p.seat_damping,
+                   p.front_wall_angle, p.rear_wall_angle, p.front_restitution,
+                   p.rear_restitution)
+
+    # -- coefficients of mL² Θ̈ + C3 Θ̇ + k Θ = F -------------------------------------------------
+    @property
+    def inertia(self) -> float:
+        """mL², kg m²."""
+        return self.mass * self.bar_length ** 2
+
+    @property
+    def gravity_stiffness(self) -> float:
+        """mgL, N m/rad: the inverted pendulum's destabilising stiffness."""
+        return self.mass * GRAVITY * self.bar_length
+
+    @property
+    def net_stiffness(self) -> float:
+        """k = K3 - mgL, N m/rad (negative for the paper's passenger)."""
+        return self.seat_stiffness - self.gravity_stiffness
+
+    def wall_angle(self, wall: int) -> float:
+        return self.front_wall_angle if wall == FRONT_WALL else self.rear_wall_angle
+
+    def restitution(self, wall: int) -> float:
+        return self.front_restitution if wall == FRONT_WALL else self.rear_restitution
+
+    @cached_property
+    def homogeneous(self) -> "Homogeneous":
+        return Homogeneous(self.seat_damping / (2.0 * self.inertia), self.net_stiffness / self.inertia)
+
+    def roots(self) -> tuple[complex, complex]:
+        """λ1,2 of Eq. (A.10), 1/s (λ1 has the larger real part)."""
+        return self.homogeneous.roots
+
+    def static_offset(self, pitch_offset: float) -> float:
+        """A3* of Eq. (A.8): θ's constant part for a constant pitch γ2, rad.
+
+        Undefined when K3 = mgL (no restoring term): then a constant pitch makes Θ drift, which
+        the simulator handles (a resonant term), but this constant does not exist.
+        """
+        if self.net_stiffness == 0.0:
+            raise ParameterError([("seat_stiffness", "K3 = m g L: no restoring term, so the static "
+                                   "offset A3* of Eq. (A.8) is undefined")])
+        return self.seat_stiffness * pitch_offset / self.net_stiffness
+
+    # -- impacts ------------------------------------------------------------------------------
+    def impact(self, wall: int, velocity_before: float) -> tuple[float, float]:
+        """The impact law Eq. (18): ``Θ̇+ = -μ_j Θ̇-``; returns ``(Θ̇+, energy dissipated in J)``.
+
+        The energy is the relative kinetic energy lost, ``½ mL² (Θ̇-² - Θ̇+²)``.
+        """
+        after = -self.restitution(wall) * velocity_before
+        return after, 0.5 * self.inertia * (velocity_before ** 2 - after ** 2)
+
+    # -- forcing and particular solution --------------------------------------------------------
+    def forcing(self, pitch: Signal) -> Signal:
+        """F(t) = mgL ψ - mL² ψ̈, N m: the right side of the Θ equation."""
+        modes = []
+        for m in pitch.modes:
+            f = m
+            d1 = f.derivative()
+            d2 = d1.derivative()
+            coeffs = tuple(self.gravity_stiffness * a - self.inertia * b
+                           for a, b in zip(m.coefficients, d2.coefficients))
+            modes.append(Mode(m.rate, coeffs, m.origin))
+        return Signal(tuple(modes))
+
+    def particular(self, pitch: Signal) -> Signal:
+        """A particular solution Θ_p of the Θ equation for chassis pitch ``pitch``, rad."""
+        return Signal(tuple(self._particular_mode(m) for m in self.forcing(pitch).modes))
+
+    def _particular_mode(self, mode: Mode) -> Mode:
+        # For forcing e^{sτ} P(τ), Θ_p = e^{sτ} Q(τ) with p(D + s) Q = P, where
+        # p(D + s) = p(s) + p'(s) D + mL² D².  At a root of p (resonance) Q gains degree.
+        s = mode.rate
+        a2, a1, a0 = self.inertia, self.seat_damping, self.net_stiffness
+        ps = a2 * s * s + a1 * s + a0
+        dps = 2 * a2 * s + a1
+        scale = a2 * abs(s) ** 2 + a1 * abs(s) + abs(self.seat_stiffness) + self.gravity_stiffness
+        p = list(mode.coefficients)
+        d = len(p) - 1
+        if abs(ps) > 1e-13 * scale:
+            q = [0j] * (d + 3)
+            for j in range(d, -1, -1):
+                q[j] = (p[j] - dps * (j + 1) * q[j + 1] - a2 * (j + 2) * (j + 1) * q[j + 2]) / ps
+            return Mode(s, tuple(q[:d + 1]), mode.origin)
+        if abs(dps) > 1e-13 * (2 * a2 * abs(s) + a1 + a2):
+            # p'(s) R + mL² R' = P with R = Q'; Q = ∫R.
+            r = [0j] * (d + 2)
+            for j in range(d, -1, -1):
+                r[j] = (p[j] - a2 * (j + 1) * r[j + 1]) / dps
+            q = [0j] + [r[j] / (j + 1) for j in range(d + 1)]
+            return Mode(s, tuple(q), mode.origin)
+        q = [0j, 0j] + [p[j] / (a2 * (j + 1) * (j + 2)) for j in range(d + 1)]
+        return Mode(s, tuple(q), mode.origin)
+
+
+@dataclass(frozen=True)
+class Homogeneous:
+    """Fundamental solutions of ``Θ̈ + 2c Θ̇ + κ Θ = 0`` (c = C3/2mL², κ = k/mL²)."""
+
+    c: float
+    kappa: float
+
+    @cached_property
+    def case(self) -> str:
+        """``"distinct_real"``, ``"repeated"`` or ``"complex"`` (roots of Eq. A.10)."""
+        disc = self.c * self.c - self.kappa
+        if abs(disc) <= 1e-12 * max(self.c * self.c, abs(self.kappa), 1e-300):
+            return "repeated"
+        return "distinct_real" if disc > 0 else "complex"
+
+    @cached_property
+    def _exact_case(self) -> tuple[str, float, float, float]:
+        alpha = -self.c
+        disc = self.c * self.c - self.kappa
+        if disc > 0:
+            delta = math.sqrt(disc)
+            # λ2 = α - δ has no cancellation; λ1 = κ/λ2 from λ1 λ2 = κ.
+            lam2 = alpha - delta
+            lam1 = self.kappa / lam2 if lam2 != 0 else alpha + delta
+            return "real", lam1, lam2, delta
+        if disc < 0:
+            return "complex", alpha, math.sqrt(-disc), 0.0
+        return "repeated", alpha, alpha, 0.0
+
+    @cached_property
+    def roots(self) -> tuple[complex, complex]:
+        kind, a, b, _ = self._exact_case
+        if kind == "complex":
+            return complex(a, b), complex(a, -b)
+        return complex(a), complex(b)
+
+    def fundamental(self, tau: float) -> tuple[float, float, float, float]:
+        """``(φ0, φ0', φ1, φ1')`` at ``tau >= 0``."""
+        kind, a, b, delta = self._exact_case
+        if kind == "real":
+            e1 = math.exp(a * tau)
+            phi1 = e1 * (-math.expm1(-2.0 * delta * tau)) / (2.0 * delta)
+            return e1 - a * phi1, -self.kappa * phi1, phi1, e1 + b * phi1
+        e = math.exp(a * tau)
+        if kind == "complex":
+            cs, sn = math.cos(b * tau), math.sin(b * tau) / b
+        else:
+            cs, sn = 1.0, tau
+        phi1 = e * sn
+        return e * (cs - a * sn), -self.kappa * phi1, phi1, e * (cs + a * sn)
+
+    @cached_property
+    def _bound_data(self) -> tuple[float, float, float]:
+        kind, a, b, _ = self._exact_case
+        if kind == "complex":
+            return a, math.hypot(a, b), a  # (Re λ1, ρ = |λ|, α)
+        return a, max(abs(a), abs(b)), -self.c
+
+    def bound(self, order: int, h0: float, h1: float, span: float) -> float:
+        """An upper bound of ``|hom^(order)|`` over ``[0, span]`` for ``hom(0) = h0``,
+        ``hom'(0) = h1``.
+
+        ``hom = h0 C + (h1 - α h0) S`` with ``C = e^{ατ} cosh δτ`` and ``S = e^{ατ} sinh(δτ)/δ``
+        (cos/sin for complex roots); ``|C^(n)| <= ρ^n E`` and, by the mean value theorem in δ,
+        ``|S^(n)| <= (n ρ^(n-1) + τ ρ^n) E`` with ρ = max|λ| and E = max(1, e^{Re λ1 τ}).  This
+        holds for every root case, however close the roots; for well separated real roots the
+        tighter modal bound ``Σ |a_k| |λ_k|^n max(1, e^{λ_k τ})`` is used when smaller.
+        """
+        re1, rho, alpha = self._bound_data
+        growth = re1 * span
+        if growth > 700:
+            return math.inf
+        e = math.exp(growth) if growth > 0 else 1.0
+        rho_n = rho ** order
+        best = e * (abs(h0) * rho_n + abs(h1 - alpha * h0) *
+                    ((order * rho ** (order - 1) if order else 0.0) + span * rho_n))
+        kind, lam1, lam2, _ = self._exact_case
+        if kind == "real":
+            gap = lam1 - lam2
+            if gap > 1e-6 * rho:
+                a1 = (h1 - lam2 * h0) / gap
+                a2 = (lam1 * h0 - h1) / gap
+                modal = (abs(a1) * abs(lam1) ** order * e +
+                         abs(a2) * abs(lam2) ** order * math.exp(max(0.0, lam2 * span)))
+                best = min(best, modal)
+        return best
+
+    @property
+    def growth_rate(self) -> float:
+        """The fastest rate at which the homogeneous bounds can grow or turn within a step, 1/s."""
+        kind, a, b, _ = self._exact_case
+        if kind == "complex":
+            return max(a, 0.0) + abs(b)
+        return max(a, 0.0)
+
+
+@dataclass
+class Flight:
+    """The free flight of the passenger from ``(t0, Θ0, Θ̇0)`` under a given pitch forcing.
+
+    ``particular`` is Θ_p (compiled for fast scalar evaluation).  Methods take absolute times.
+    """
+
+    homogeneous: Homogeneous
+    particular: CompiledSignal
+    t0: float
+    theta0: float
+    theta_dot0: float
+
+    def __post_init__(self) -> None:
+        p = self.particular.values(self.t0, 1)
+        self.h0 = self.theta0 - p[0]
+        self.h1 = self.theta_dot0 - p[1]
+
+    def state(self, t: float) -> tuple[float, float]:
+        """``(Θ, Θ̇)`` at ``t >= t0``."""
+        p = self.particular.values(t, 1)
+        f0, df0, f1, df1 = self.homogeneous.fundamental(t - self.t0)
+        return (p[0] + self.h0 * f0 + self.h1 * f1, p[1] + self.h0 * df0 + self.h1 * df1)
+
+    def derivatives(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """``(Θ, Θ̇, Θ̈, Θ⃛, hom, hom')`` at ``t``: the homogeneous part is returned for bounds."""
+        p = self.particular.values(t, 3)
+        f0, df0, f1, df1 = self.homogeneous.fundamental(t - self.t0)
+        hom = self.h0 * f0 + self.h1 * f1
+        dhom = self.h0 * df0 + self.h1 * df1
+        hh = self.homogeneous
+        ddhom = -2.0 * hh.c * dhom - hh.kappa * hom
+        dddhom = -2.0 * hh.c * ddhom - hh.kappa * dhom
+        return (p[0] + hom, p[1] + dhom, p[2] + ddhom, p[3] + dddhom, hom, dhom)

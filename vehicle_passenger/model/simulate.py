@@ -1,0 +1,330 @@
+"""Event-driven simulation of the passenger between the walls (Eqs. 13, 18, 20-29).
+
+The motion alternates free flights (closed form, :class:`.passenger.Flight`), impacts (Eq. 18)
+and contacts: when impacts accumulate on a wall (the post-impact velocity falls below
+``sticking_velocity``, or impacts follow each other within ``chatter_interval``) while the
+free acceleration presses the passenger into that wall, the passenger rests on it (Θ̇ = 0)
+until the free acceleration points away, then leaves tangentially.  Every impact is found by
+the certified search of :mod:`.events`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Sequence
+
+import numpy as np
+
+from .events import first_crossing
+from .parameters import Parameters, ParameterError
+from .passenger import FRONT_WALL, REAR_WALL, Flight, Passenger
+from .signals import Signal
+from .terrain import Terrain
+from .vehicle import Vehicle, VehicleResponse
+
+
+@dataclass(frozen=True)
+class Impact:
+    """One impact: time (s), wall (1 front, 2 rear), relative velocities Θ̇ just before and just
+    after (rad/s) and the energy dissipated ½ mL² (Θ̇-² - Θ̇+²) (J)."""
+
+    time: float
+    wall: int
+    velocity_before: float
+    velocity_after: float
+    energy: float
+
+    def as_dict(self) -> dict:
+        return {"time": self.time, "wall": self.wall, "velocity_before": self.velocity_before,
+                "velocity_after": self.velocity_after, "energy": self.energy}
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A piece of motion: a free flight from ``(start, theta0, theta_dot0)`` or a contact with
+    ``wall`` (Θ = Θ_rj, Θ̇ = 0) over ``[start, end]``."""
+
+    start: float
+    end: float
+    wall: int  # 0 for a flight
+    theta0: float
+    theta_dot0: float
+
+    @property
+    def is_contact(self) -> bool:
+        return self.wall != 0
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Numerical options of :func:`simulate` (defaults suit the paper's scales)."""
+
+    #: Below this post-impact speed (rad/s) a passenger pressed into the wall comes to rest on it.
+    sticking_velocity: float = 1e-7
+    #: Impacts on one wall closer than this (s) count as chatter (the geometric series of Zeno
+    #: impacts, e.g. with μ = 1 where speeds do not decay); the passenger then rests on the wall.
+    chatter_interval: float = 1e-9
+    #: Stop with :class:`SimulationLimitError` after this many impacts (None: no limit).
+    max_impacts: int | None = None
+
+
+class SimulationLimitError(RuntimeError):
+    """The simulation reached ``max_impacts``; the partial result is attached."""
+
+    def __init__(self, message: str, result: "SimulationResult"):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass(frozen=True)
+class Model:
+    """Everything a passenger simulation needs for one parameter set.
+
+    ``pitch`` is the chassis pitch ψ(t) driving Eq. (13); by default the vehicle's steady
+    response to the road (the paper's assumption), or the full response from a vehicle state.
+    """
+
+    parameters: Parameters
+    passenger: Passenger
+    pitch: Signal
+    vehicle_response: VehicleResponse | None = None
+
+    @classmethod
+    def from_parameters(cls, params: Parameters, *, terrain: Terrain | None = None,
+                        vehicle_state: Sequence[float] | None = None,
+                        vehicle_t0: float = 0.0) -> "Model":
+        """Build the model; ``vehicle_state = (x, ψ, ẋ, ψ̇)`` at ``vehicle_t0`` includes the
+        chassis transient (the exponentials of Eq. 14) instead of starting in steady state."""
+        terrain = terrain or Terrain.from_parameters(params)
+        vehicle = Vehicle.from_parameters(params)
+        if vehicle_state is None:
+            response = vehicle.steady_response(terrain)
+        else:
+            response = vehicle.response(terrain, vehicle_t0, vehicle_state)
+        return cls(params, Passenger.from_parameters(params), response.pitch, response)
+
+    @cached_property
+    def particular(self) -> Signal:
+        """Θ_p(t), rad (A1 sin ωt + A2 cos ωt + A3 of Eq. 17 for the steady pitch)."""
+        return self.passenger.particular(self.pitch)
+
+    @cached_property
+    def forcing(self) -> Signal:
+        """F(t) = mgLψ - mL²ψ̈, N m."""
+        return self.passenger.forcing(self.pitch)
+
+    @cached_property
+    def _compiled_particular(self):
+        return self.particular.compile()
+
+    @cached_property
+    def _compiled_forcing(self):
+        return self.forcing.compile()
+
+    @cached_property
+    def max_step(self) -> float:
+        """Step cap of the event search: bounds grow by at most e over a step."""
+        rates = [abs(m.rate.imag) + max(m.rate.real, 0.0) for m in self.particular.modes]
+        rate = max([self.passenger.homogeneous.growth_rate, *rates, 1e-300])
+        return min(0.5 * self.parameters.period, 1.0 / rate)
+
+    def flight(self, t0: float, theta0: float, theta_dot0: float) -> Flight:
+        return Flight(self.passenger.homogeneous, self._compiled_particular, t0, theta0, theta_dot0)
+
+    def free_acceleration(self, t: float, theta: float, theta_dot: float = 0.0) -> float:
+        """Θ̈ from Eq. (13) at a state, rad/s²."""
+        p = self.passenger
+        force = self._compiled_forcing.values(t, 0)[0]
+        return (force - p.seat_damping * theta_dot - p.net_stiffness * theta) / p.inertia
+
+    def next_impact(self, flight: Flight, t_stop: float, *, tangential_start: bool = False
+                    ) -> tuple[float, int] | None:
+        """First wall crossing of ``flight`` in ``(flight.t0, t_stop]``: ``(time, wall)``."""
+        p = self.passenger
+        particular = self._compiled_particular
+        hom = p.homogeneous
+
+        def bounds(t, h, vals):
+            h0, h1 = vals[4], vals[5]
+            return (particular.bound(2, t, t + h) + hom.bound(2, h0, h1, h),
+                    particular.bound(3, t, t + h) + hom.bound(3, h0, h1, h),
+                    particular.bound(4, t, t + h) + hom.bound(4, h0, h1, h))
+
+        hit = first_crossing(flight.derivatives, bounds,
+                             ((-1.0, p.front_wall_angle), (1.0, p.rear_wall_angle)),
+                             flight.t0, t_stop, self.max_step, tangential_start=tangential_start)
+        if hit is None:
+            return None
+        return hit[0], (FRONT_WALL, REAR_WALL)[hit[1]]
+
+    def pressing(self, wall: int, t: float) -> float:
+        """How hard the free acceleration presses a resting passenger into ``wall`` (> 0: into
+        it), N m."""
+        p = self.passenger
+        force = self._compiled_forcing.values(t, 0)[0] - p.net_stiffness * p.wall_angle(wall)
+        return force if wall == FRONT_WALL else -force
+
+    def contact_end(self, wall: int, t_start: float, t_stop: float) -> float | None:
+        """First time in ``(t_start, t_stop]`` at which a passenger resting on ``wall`` is no
+        longer pressed into it (None: rests until ``t_stop``)."""
+        p = self.passenger
+        forcing = self._compiled_forcing
+        offset = p.net_stiffness * p.wall_angle(wall)
+        sigma = 1.0 if wall == FRONT_WALL else -1.0
+
+        def bounds(t, h, vals):
+            return (forcing.bound(2, t, t + h), forcing.bound(3, t, t + h),
+                    forcing.bound(4, t, t + h))
+
+        rates = [abs(m.rate.imag) + max(m.rate.real, 0.0) for m in self.forcing.modes]
+        step = min(0.5 * self.parameters.period, 1.0 / max([*rates, 1e-300]))
+        hit = first_crossing(lambda t: forcing.values(t, 3), bounds, ((sigma, offset),),
+                             t_start, t_stop, step)
+        return None if hit is None else hit[0]
+
+
+@dataclass
+class SimulationResult:
+    """Impacts and the piecewise motion of one simulation."""
+
+    model: Model
+    t_start: float
+    t_end: float
+    impacts: list[Impact] = field(default_factory=list)
+    segments: list[Segment] = field(default_factory=list)
+
+    @property
+    def contacts(self) -> list[Segment]:
+        return [s for s in self.segments if s.is_contact]
+
+    def impact_array(self) -> np.ndarray:
+        """The impacts as a structured array (time, wall, velocity_before, velocity_after, energy)."""
+        dtype = [("time", float), ("wall", int), ("velocity_before", float),
+                 ("velocity_after", float), ("energy", float)]
+        return np.array([(i.time, i.wall, i.velocity_before, i.velocity_after, i.energy)
+                         for i in self.impacts], dtype=dtype)
+
+    def final_state(self) -> tuple[float, float]:
+        """``(Θ, Θ̇)`` at ``t_end``."""
+        theta, theta_dot = self.sample(np.array([self.t_end]))
+        return float(theta[0]), float(theta_dot[0])
+
+    def sample(self, times) -> tuple[np.ndarray, np.ndarray]:
+        """Θ (rad) and Θ̇ (rad/s) at ``times`` (within ``[t_start, t_end]``), vectorised.
+
+        At an impact time the state after the impact is returned.
+        """
+        times = np.asarray(times, dtype=float)
+        if times.size and (times.min() < self.t_start - 1e-12 or times.max() > self.t_end + 1e-12):
+            raise ParameterError([("times", f"must lie in [{self.t_start}, {self.t_end}] s")])
+        starts = np.array([s.start for s in self.segments])
+        index = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(starts) - 1)
+        theta = np.empty_like(times)
+        theta_dot = np.empty_like(times)
+        particular = self.model.particular
+        hom = self.model.passenger.homogeneous
+        for k in np.unique(index):
+            mask = index == k
+            seg = self.segments[k]
+            t = times[mask]
+            if seg.is_contact:
+                theta[mask] = self.model.passenger.wall_angle(seg.wall)
+                theta_dot[mask] = 0.0
+                continue
+            h0 = seg.theta0 - particular(seg.start)
+            h1 = seg.theta_dot0 - particular(seg.start, 1)
+            f = np.array([hom.fundamental(tau) for tau in np.maximum(t - seg.start, 0.0)])
+            f = f.reshape(-1, 4)
+            theta[mask] = particular(t) + h0 * f[:, 0] + h1 * f[:, 2]
+            theta_dot[mask] = particular(t, 1) + h0 * f[:, 1] + h1 * f[:, 3]
+        return theta, theta_dot
+
+
+def simulate(model: Model | Parameters, t0: float, theta0: float, theta_dot0: float,
+             duration: float, options: SimulationOptions | None = None,
+             progress=None) -> SimulationResult:
+    """Simulate from ``Θ(t0) = theta0``, ``Θ̇(t0) = theta_dot0`` for ``duration`` seconds.
+
+    ``theta0`` must lie between the walls (inclusive); on a wall with a velocity into it, the
+    first impact happens at ``t0``.  ``progress(t)`` is called after each impact, if given.
+    """
+    if isinstance(model, Parameters):
+        model = Model.from_parameters(model)
+    options = options or SimulationOptions()
+    p = model.passenger
+    problems = []
+    for name, value in (("t0", t0), ("theta0", theta0), ("theta_dot0", theta_dot0),
+                        ("duration", duration)):
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            problems.append((name, f"must be a finite number, got {value!r}"))
+    if not problems and duration < 0:
+        problems.append(("duration", f"must be >= 0 s, got {duration!r}"))
+    if not problems and not (p.rear_wall_angle <= theta0 <= p.front_wall_angle):
+        problems.append(("theta0", f"must lie between the walls [{p.rear_wall_angle:.6g}, "
+                                   f"{p.front_wall_angle:.6g}] rad, got {theta0!r}"))
+    if problems:
+        raise ParameterError(problems)
+
+    t0, theta, theta_dot = float(t0), float(theta0), float(theta_dot0)
+    t_end = t0 + float(duration)
+    result = SimulationResult(model, t0, t_end)
+    impacts, segments = result.impacts, result.segments
+    t = t0
+    tangential = False
+    last_impact = {FRONT_WALL: -math.inf, REAR_WALL: -math.inf}
+
+    # Starting on a wall: moving into it is an impact now; resting on it pressed in is contact.
+    wall_now = (FRONT_WALL if theta == p.front_wall_angle else
+                REAR_WALL if theta == p.rear_wall_angle else 0)
+    pending: tuple[float, int] | None = None
+    if wall_now:
+        into = theta_dot > 0 if wall_now == FRONT_WALL else theta_dot < 0
+        if into:
+            pending = (t, wall_now)
+        elif theta_dot == 0.0:
+            tangential = True
+            if model.pressing(wall_now, t) > 0:
+                pending = (t, wall_now)  # a zero-speed impact: decides contact below
+
+    while t < t_end or pending is not None:
+        if pending is None:
+            flight = model.flight(t, theta, theta_dot)
+            hit = model.next_impact(flight, t_end, tangential_start=tangential)
+            tangential = False
+            if hit is None:
+                segments.append(Segment(t, t_end, 0, theta, theta_dot))
+                break
+            t_hit, wall = hit
+            segments.append(Segment(t, t_hit, 0, theta, theta_dot))
+            _, before = flight.state(t_hit)
+        else:
+            t_hit, wall = pending
+            before = theta_dot
+            pending = None
+        after, energy = p.impact(wall, before)
+        if before != 0.0:
+            impacts.append(Impact(t_hit, wall, before, after, energy))
+            if progress is not None:
+                progress(t_hit)
+        chatter = (abs(after) < options.sticking_velocity or
+                   t_hit - last_impact[wall] < options.chatter_interval)
+        last_impact[wall] = t_hit
+        t, theta, theta_dot = t_hit, p.wall_angle(wall), after
+        if chatter and model.pressing(wall, t) > 0:
+            release = model.contact_end(wall, t, t_end)
+            segments.append(Segment(t, t_end if release is None else release, wall, theta, 0.0))
+            if release is None:
+                t = t_end
+                break
+            t, theta_dot, tangential = release, 0.0, True
+        elif chatter and after == 0.0:
+            tangential = True
+        if options.max_impacts is not None and len(impacts) >= options.max_impacts:
+            result.t_end = t
+            raise SimulationLimitError(f"stopped after {len(impacts)} impacts at t = {t:.6g} s",
+                                       result)
+    if not segments or segments[-1].end < t_end:
+        segments.append(Segment(t, t_end, 0, theta, theta_dot))
+    return result
