@@ -185,10 +185,8 @@ def _unknown(name: str, known: Iterable[str]) -> tuple[str, str]:
 
 def make_parameters(base: Parameters | None = None, /, **values: Any) -> Parameters:
     """Parameters from ``base`` (default: the paper's set) with ``values`` overriding by name."""
-    unknown = [_unknown(name, PARAMETER_NAMES) for name in values if name not in SPECS_BY_NAME]
-    if unknown:
-        raise ParameterError(unknown)
-    problems = [(name, SPECS_BY_NAME[name].check(value)) for name, value in values.items()]
+    problems = [_unknown(name, PARAMETER_NAMES) if name not in SPECS_BY_NAME
+                else (name, SPECS_BY_NAME[name].check(value)) for name, value in values.items()]
     problems = [(name, reason) for name, reason in problems if reason]
     if problems:
         raise ParameterError(problems)

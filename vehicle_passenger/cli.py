@@ -1,0 +1,67 @@
+"""The ``vehicle-passenger`` command: a thin dispatcher over ``vehicle_passenger/commands/``.
+
+Each command module provides ``help``, ``add_arguments(parser)`` and ``run(args) -> int``.  Every
+command takes ``--params FILE`` and repeatable ``--set NAME=VALUE``.  ``--json`` prints one JSON
+document on stdout and nothing else there; errors are one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from vehicle_passenger.model.parameters import ParameterError
+
+#: Subcommand name -> module under vehicle_passenger.commands.
+COMMANDS = {
+    "period1": "period1",
+    "simulate": "simulate",
+}
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments in one line with exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def add_common_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", metavar="FILE",
+                        help="ROS 2 parameters YAML file (default: the packaged config/paper.yaml)")
+    parser.add_argument("--set", metavar="NAME=VALUE", action="append", default=[],
+                        dest="assignments", help="override one parameter (repeatable)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="vehicle-passenger",
+                     description="Passenger impact dynamics in a vehicle on rough terrain.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(f"vehicle_passenger.commands.{module_name}")
+        cmd = sub.add_parser(name, help=module.help, description=module.__doc__)
+        add_common_arguments(cmd)
+        module.add_arguments(cmd)
+        cmd.set_defaults(_module=module)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._module.run(args) or 0)
+    except ParameterError as exc:
+        print(f"vehicle-passenger {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"vehicle-passenger {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
