@@ -30,7 +30,7 @@ def private_domain_id() -> int:
 @pytest.fixture
 def ros_context():
     """An initialised rclpy Context in a private domain; shut down after the test."""
-    rclpy = pytest.importorskip("rclpy")
+    import rclpy
     from rclpy.context import Context
 
     context = Context()
