@@ -22,6 +22,8 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
+import numpy as np
+
 from .parameters import GRAVITY, Parameters, ParameterError
 from .signals import CompiledSignal, Mode, Signal
 
@@ -190,6 +192,22 @@ class Homogeneous:
             cs, sn = math.cos(b * tau), math.sin(b * tau) / b
         else:
             cs, sn = 1.0, tau
+        phi1 = e * sn
+        return e * (cs - a * sn), -self.kappa * phi1, phi1, e * (cs + a * sn)
+
+    def fundamental_array(self, tau) -> "tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]":
+        """:meth:`fundamental` on an array of ``tau >= 0`` (vectorised)."""
+        tau = np.asarray(tau, dtype=float)
+        kind, a, b, delta = self._exact_case
+        if kind == "real":
+            e1 = np.exp(a * tau)
+            phi1 = e1 * (-np.expm1(-2.0 * delta * tau)) / (2.0 * delta)
+            return e1 - a * phi1, -self.kappa * phi1, phi1, e1 + b * phi1
+        e = np.exp(a * tau)
+        if kind == "complex":
+            cs, sn = np.cos(b * tau), np.sin(b * tau) / b
+        else:
+            cs, sn = np.ones_like(tau), tau
         phi1 = e * sn
         return e * (cs - a * sn), -self.kappa * phi1, phi1, e * (cs + a * sn)
 

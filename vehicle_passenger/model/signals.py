@@ -33,6 +33,12 @@ class Mode:
     coefficients: tuple[complex, ...]
     origin: float = 0.0
 
+    def __post_init__(self) -> None:
+        # Plain Python numbers: numpy scalars would slow the scalar event search several-fold.
+        object.__setattr__(self, "rate", complex(self.rate))
+        object.__setattr__(self, "coefficients", tuple(complex(c) for c in self.coefficients))
+        object.__setattr__(self, "origin", float(self.origin))
+
     def derivative(self) -> "Mode":
         """d/dt: ``exp(sτ)(sP + P')``."""
         s = self.rate

@@ -235,11 +235,113 @@ class SimulationResult:
                 continue
             h0 = seg.theta0 - particular(seg.start)
             h1 = seg.theta_dot0 - particular(seg.start, 1)
-            f = np.array([hom.fundamental(tau) for tau in np.maximum(t - seg.start, 0.0)])
-            f = f.reshape(-1, 4)
-            theta[mask] = particular(t) + h0 * f[:, 0] + h1 * f[:, 2]
-            theta_dot[mask] = particular(t, 1) + h0 * f[:, 1] + h1 * f[:, 3]
+            f0, df0, f1, df1 = hom.fundamental_array(np.maximum(t - seg.start, 0.0))
+            theta[mask] = particular(t) + h0 * f0 + h1 * f1
+            theta_dot[mask] = particular(t, 1) + h0 * df0 + h1 * df1
         return theta, theta_dot
+
+
+@dataclass
+class MotionState:
+    """Where the passenger is: time, Θ, Θ̇, and the wall it rests on (0: in flight).
+
+    ``tangential``: it has just left a wall at zero velocity and acceleration (end of a contact
+    or a plastic impact), which the event search must know.  ``last_impact`` holds the last
+    impact time per wall, for the chatter test.
+    """
+
+    t: float
+    theta: float
+    theta_dot: float
+    contact: int = 0
+    tangential: bool = False
+    last_impact: dict = field(default_factory=lambda: {FRONT_WALL: -math.inf,
+                                                       REAR_WALL: -math.inf})
+
+
+def start_state(model: Model, t0: float, theta0: float, theta_dot0: float
+                ) -> tuple[MotionState, tuple[float, int] | None]:
+    """The initial :class:`MotionState`, and an impact pending at ``t0`` (on a wall with a
+    velocity into it, or at rest on it while pressed into it)."""
+    p = model.passenger
+    problems = []
+    for name, value in (("t0", t0), ("theta0", theta0), ("theta_dot0", theta_dot0)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            problems.append((name, f"must be a finite number, got {value!r}"))
+    if not problems and not (p.rear_wall_angle <= theta0 <= p.front_wall_angle):
+        problems.append(("theta0", f"must lie between the walls [{p.rear_wall_angle:.6g}, "
+                                   f"{p.front_wall_angle:.6g}] rad, got {theta0!r}"))
+    if problems:
+        raise ParameterError(problems)
+    state = MotionState(float(t0), float(theta0), float(theta_dot0))
+    wall = (FRONT_WALL if theta0 == p.front_wall_angle else
+            REAR_WALL if theta0 == p.rear_wall_angle else 0)
+    if not wall:
+        return state, None
+    into = theta_dot0 > 0 if wall == FRONT_WALL else theta_dot0 < 0
+    if into:
+        return state, (state.t, wall)
+    if theta_dot0 == 0.0:
+        state.tangential = True
+        if model.pressing(wall, state.t) > 0:
+            return state, (state.t, wall)  # a zero-speed impact: becomes a contact
+    return state, None
+
+
+def advance(model: Model, state: MotionState, t_end: float, options: SimulationOptions,
+            impacts: list[Impact], segments: list[Segment] | None = None,
+            pending: tuple[float, int] | None = None, progress=None) -> None:
+    """Advance ``state`` in place to ``t_end``, appending impacts (and motion segments).
+
+    The one place where flights, impacts and contacts follow each other; :func:`simulate` runs
+    it once over the whole span, :class:`.streaming.StreamingPassenger` once per sample.
+    """
+    p = model.passenger
+    while state.t < t_end or pending is not None:
+        if state.contact and pending is None:
+            wall = state.contact
+            release = model.contact_end(wall, state.t, t_end)
+            end = t_end if release is None else release
+            if segments is not None:
+                segments.append(Segment(state.t, end, wall, p.wall_angle(wall), 0.0))
+            state.t = end
+            if release is None:
+                return
+            state.contact, state.theta_dot, state.tangential = 0, 0.0, True
+            continue
+        if pending is None:
+            flight = model.flight(state.t, state.theta, state.theta_dot)
+            hit = model.next_impact(flight, t_end, tangential_start=state.tangential)
+            state.tangential = False
+            if hit is None:
+                if segments is not None:
+                    segments.append(Segment(state.t, t_end, 0, state.theta, state.theta_dot))
+                state.theta, state.theta_dot = flight.state(t_end)
+                state.t = t_end
+                return
+            t_hit, wall = hit
+            if segments is not None:
+                segments.append(Segment(state.t, t_hit, 0, state.theta, state.theta_dot))
+            _, before = flight.state(t_hit)
+        else:
+            (t_hit, wall), pending = pending, None
+            before = state.theta_dot
+        after, energy = p.impact(wall, before)
+        if before != 0.0:
+            impacts.append(Impact(t_hit, wall, before, after, energy))
+            if progress is not None:
+                progress(t_hit)
+        chatter = (abs(after) < options.sticking_velocity or
+                   t_hit - state.last_impact[wall] < options.chatter_interval)
+        state.last_impact[wall] = t_hit
+        state.t, state.theta, state.theta_dot = t_hit, p.wall_angle(wall), after
+        if chatter and model.pressing(wall, t_hit) > 0:
+            state.contact, state.theta_dot = wall, 0.0
+        elif chatter and after == 0.0:
+            state.tangential = True
+        if options.max_impacts is not None and len(impacts) >= options.max_impacts:
+            raise SimulationLimitError(f"stopped after {len(impacts)} impacts at "
+                                       f"t = {state.t:.6g} s", None)  # type: ignore[arg-type]
 
 
 def simulate(model: Model | Parameters, t0: float, theta0: float, theta_dot0: float,
@@ -253,78 +355,18 @@ def simulate(model: Model | Parameters, t0: float, theta0: float, theta_dot0: fl
     if isinstance(model, Parameters):
         model = Model.from_parameters(model)
     options = options or SimulationOptions()
-    p = model.passenger
-    problems = []
-    for name, value in (("t0", t0), ("theta0", theta0), ("theta_dot0", theta_dot0),
-                        ("duration", duration)):
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
-            problems.append((name, f"must be a finite number, got {value!r}"))
-    if not problems and duration < 0:
-        problems.append(("duration", f"must be >= 0 s, got {duration!r}"))
-    if not problems and not (p.rear_wall_angle <= theta0 <= p.front_wall_angle):
-        problems.append(("theta0", f"must lie between the walls [{p.rear_wall_angle:.6g}, "
-                                   f"{p.front_wall_angle:.6g}] rad, got {theta0!r}"))
-    if problems:
-        raise ParameterError(problems)
-
-    t0, theta, theta_dot = float(t0), float(theta0), float(theta_dot0)
-    t_end = t0 + float(duration)
-    result = SimulationResult(model, t0, t_end)
-    impacts, segments = result.impacts, result.segments
-    t = t0
-    tangential = False
-    last_impact = {FRONT_WALL: -math.inf, REAR_WALL: -math.inf}
-
-    # Starting on a wall: moving into it is an impact now; resting on it pressed in is contact.
-    wall_now = (FRONT_WALL if theta == p.front_wall_angle else
-                REAR_WALL if theta == p.rear_wall_angle else 0)
-    pending: tuple[float, int] | None = None
-    if wall_now:
-        into = theta_dot > 0 if wall_now == FRONT_WALL else theta_dot < 0
-        if into:
-            pending = (t, wall_now)
-        elif theta_dot == 0.0:
-            tangential = True
-            if model.pressing(wall_now, t) > 0:
-                pending = (t, wall_now)  # a zero-speed impact: decides contact below
-
-    while t < t_end or pending is not None:
-        if pending is None:
-            flight = model.flight(t, theta, theta_dot)
-            hit = model.next_impact(flight, t_end, tangential_start=tangential)
-            tangential = False
-            if hit is None:
-                segments.append(Segment(t, t_end, 0, theta, theta_dot))
-                break
-            t_hit, wall = hit
-            segments.append(Segment(t, t_hit, 0, theta, theta_dot))
-            _, before = flight.state(t_hit)
-        else:
-            t_hit, wall = pending
-            before = theta_dot
-            pending = None
-        after, energy = p.impact(wall, before)
-        if before != 0.0:
-            impacts.append(Impact(t_hit, wall, before, after, energy))
-            if progress is not None:
-                progress(t_hit)
-        chatter = (abs(after) < options.sticking_velocity or
-                   t_hit - last_impact[wall] < options.chatter_interval)
-        last_impact[wall] = t_hit
-        t, theta, theta_dot = t_hit, p.wall_angle(wall), after
-        if chatter and model.pressing(wall, t) > 0:
-            release = model.contact_end(wall, t, t_end)
-            segments.append(Segment(t, t_end if release is None else release, wall, theta, 0.0))
-            if release is None:
-                t = t_end
-                break
-            t, theta_dot, tangential = release, 0.0, True
-        elif chatter and after == 0.0:
-            tangential = True
-        if options.max_impacts is not None and len(impacts) >= options.max_impacts:
-            result.t_end = t
-            raise SimulationLimitError(f"stopped after {len(impacts)} impacts at t = {t:.6g} s",
-                                       result)
-    if not segments or segments[-1].end < t_end:
-        segments.append(Segment(t, t_end, 0, theta, theta_dot))
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not (
+            math.isfinite(duration) and duration >= 0):
+        raise ParameterError([("duration", f"must be a finite number >= 0 s, got {duration!r}")])
+    state, pending = start_state(model, t0, theta0, theta_dot0)
+    result = SimulationResult(model, state.t, state.t + float(duration))
+    try:
+        advance(model, state, result.t_end, options, result.impacts, result.segments, pending,
+                progress)
+    except SimulationLimitError as exc:
+        result.t_end = state.t
+        exc.result = result
+        raise
+    if not result.segments:
+        result.segments.append(Segment(state.t, result.t_end, 0, state.theta, state.theta_dot))
     return result

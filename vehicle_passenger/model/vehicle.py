@@ -153,6 +153,10 @@ class Vehicle:
         """Exact discretisation of ``ż = A z + B u + d`` for inputs linear over each step."""
         return FirstOrderHold.build(self, dt)
 
+    def cubic_hold(self, dt: float) -> "CubicHold":
+        """Exact discretisation for a road that is the cubic Hermite interpolant of (y, ẏ)."""
+        return CubicHold.build(self, dt)
+
 
 @dataclass(frozen=True)
 class VehicleResponse:
@@ -203,3 +207,53 @@ class FirstOrderHold:
     def step(self, state, u0, u1) -> np.ndarray:
         """Advance ``state`` over one interval with inputs ``u0`` at its start and ``u1`` at its end."""
         return self.phi @ state + self.gamma0 @ u0 + self.gamma1 @ u1 + self.offset
+
+
+@dataclass(frozen=True)
+class CubicHold:
+    """``z_{k+1} = Φ z_k + W (y_k, ẏ_k, y_{k+1}, ẏ_{k+1}) + γ`` for a road that is the cubic
+    Hermite interpolant of its samples ``(y, ẏ)`` between them (and ẏ its derivative).
+
+    Exact for such inputs (Van Loan's block exponential with a chain of integrators for the
+    polynomial basis), so a streamed chassis differs from the exact one only by the road's
+    interpolation error, O(Δt⁴) against O(Δt²) for the first-order hold.
+    """
+
+    dt: float
+    phi: np.ndarray
+    weights: np.ndarray  # 4 × 8: columns (y1, y2, ẏ1, ẏ2) at the start, then at the end
+    offset: np.ndarray
+
+    @classmethod
+    def build(cls, vehicle: Vehicle, dt: float) -> "CubicHold":
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ParameterError([("dt", f"the sample interval must be > 0 s, got {dt!r}")])
+        a, b, d = vehicle.state_matrices
+        n, m, degree = 4, 5, 3
+        size = n + m * (degree + 1)
+        big = np.zeros((size, size))
+        big[:n, :n] = a * dt
+        big[:n, n:n + m] = np.hstack([b, d[:, None]]) * dt
+        for j in range(degree):
+            big[n + j * m:n + (j + 1) * m, n + (j + 1) * m:n + (j + 2) * m] = np.eye(m)
+        e = scipy.linalg.expm(big)
+        # Response to the input Σ_j C_j τ^j is Σ_j G_j j! dt^j C_j.
+        gains = [e[:n, n + j * m:n + (j + 1) * m][:, :4] * math.factorial(j) * dt ** j
+                 for j in range(degree + 1)]
+        offset = e[:n, n + 4]
+        # C_j of u = (y1, y2, ẏ1, ẏ2) as linear maps of (y_k, ẏ_k, y_{k+1}, ẏ_{k+1}).
+        h = dt
+        eye = np.eye(2)
+        zero = np.zeros((2, 2))
+        # Hermite coefficients of y: c0..c3 in terms of [y0, dy0, y1, dy1] (2 wheels each).
+        cy = [np.hstack([eye, zero, zero, zero]),
+              np.hstack([zero, eye, zero, zero]),
+              np.hstack([-3 * eye / h ** 2, -2 * eye / h, 3 * eye / h ** 2, -eye / h]),
+              np.hstack([2 * eye / h ** 3, eye / h ** 2, -2 * eye / h ** 3, eye / h ** 2])]
+        cdy = [cy[1], 2 * cy[2], 3 * cy[3], np.zeros((2, 8))]
+        weights = sum(g @ np.vstack([cy[j], cdy[j]]) for j, g in enumerate(gains))
+        return cls(dt, e[:n, :n], weights, offset)
+
+    def step(self, state, u0, u1) -> np.ndarray:
+        """Advance over one interval; ``u = (y1, y2, ẏ1, ẏ2)`` at its start and its end."""
+        return self.phi @ state + self.weights @ np.concatenate([u0, u1]) + self.offset
