@@ -27,6 +27,10 @@ PASSENGER_JOINTS = ("passenger_relative_pitch", "passenger_pitch")
 #: ``header.frame_id`` of an impact message names the wall.
 WALL_FRAMES = {1: "front_wall", 2: "rear_wall"}
 
+#: Columns of a ``stability/orbits`` row (``layout.dim[1].label`` is them joined by ",").
+ORBIT_COLUMNS = ("t_i", "phase_i", "velocity_i", "t_j", "velocity_j", "eig1_re", "eig1_im",
+                 "eig2_re", "eig2_im", "stable", "energy_1", "energy_2")
+
 SAMPLE_QOS = "reliable, volatile, keep_last(1000)"
 
 TOPICS: tuple[Topic, ...] = (
@@ -52,8 +56,11 @@ TOPICS: tuple[Topic, ...] = (
           "one per impact", "reliable, volatile, keep_last(1000)"),
     Topic("stability/orbits", "std_msgs/msg/Float64MultiArray", "stability_node",
           "the predicted period-1 orbits (Eq. 32), one row each; layout.dim[0] = orbit, "
-          "layout.dim[1].label lists the columns: t_i (s), phase_i (rad), velocity_i (rad/s), "
-          "t_j (s), velocity_j (rad/s), eig1_re, eig1_im, eig2_re, eig2_im, stable (1/0), "
+          "layout.dim[1].label lists the columns (comma-separated, ORBIT_COLUMNS): t_i (s, "
+          "wall-1 impact time in [0, T)), phase_i = ωt_i (rad), velocity_i (rad/s, Θ̇ just "
+          "after the wall-1 impact), "
+          "t_j (s), velocity_j (rad/s, Θ̇ just after the wall-2 impact), eig1_re, eig1_im, "
+          "eig2_re, eig2_im (eigenvalues of the Poincaré map, Eq. 35), stable (1/0), "
           "energy_1 (J), energy_2 (J)",
           "on every recomputation (parameter change)",
           "reliable, transient_local, keep_last(1)"),

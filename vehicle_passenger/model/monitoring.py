@@ -1,0 +1,313 @@
+"""Online monitoring: input-sample checks, impact limits, orbit stability and the comparison of
+observed impacts with the predicted period-1 orbit.
+
+Pure numpy/math (no rclpy): the nodes feed these objects with numbers and publish the verdicts
+on ``/diagnostics``.  A verdict is ``(level, message, values)`` with ``level`` one of
+:data:`OK`, :data:`WARN`, :data:`ERROR` (the byte values of ``diagnostic_msgs/DiagnosticStatus``),
+``message`` a sentence saying what it means for the passenger and ``values`` key/value details.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Sequence
+
+OK, WARN, ERROR = 0, 1, 2
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
+
+Verdict = tuple[int, str, dict[str, Any]]
+
+# -- input samples ----------------------------------------------------------------------------
+
+#: Reasons a sample is rejected (the node keeps its last good state) ...
+REJECTIONS = ("non_finite", "wrong_names", "wrong_length", "repeated_stamp",
+              "out_of_order_stamp", "model_error")
+#: ... and the one irregularity that is accepted but counted.
+GAP = "gap"
+
+
+@dataclass
+class SampleGate:
+    """Checks a stream of stamped samples ``(t, names, position, velocity)``.
+
+    A sample is rejected (and counted) when a value is NaN/inf, the names are not ``names``,
+    the arrays are empty or of the wrong length, or its stamp is not later than the last
+    accepted one (repeated or out of order).  A sample after an interval longer than
+    ``gap_factor`` times the nominal interval (the first one accepted) is accepted — the exact
+    discretisations of the nodes are valid for any interval — but counted as a gap.
+    """
+
+    names: tuple[str, ...]
+    gap_factor: float = 1.5
+    counts: Counter = field(default_factory=Counter)
+    last_time: float | None = None
+    nominal_interval: float | None = None
+    accepted: int = 0
+    last_problem: str | None = None
+
+    def check(self, t: float, names: Sequence[str], position: Sequence[float],
+              velocity: Sequence[float]) -> str | None:
+        """``None`` if the sample is accepted (possibly counted as a gap), else the rejection."""
+        problem = self._problem(t, names, position, velocity)
+        if problem is not None:
+            self.counts[problem] += 1
+            self.last_problem = problem
+            return problem
+        if self.last_time is not None:
+            interval = t - self.last_time
+            if self.nominal_interval is None:
+                self.nominal_interval = interval
+            elif interval > self.gap_factor * self.nominal_interval:
+                self.counts[GAP] += 1
+                self.last_problem = GAP
+        self.last_time = t
+        self.accepted += 1
+        return None
+
+    def _problem(self, t, names, position, velocity) -> str | None:
+        n = len(self.names)
+        if len(position) != n or len(velocity) != n:
+            return "wrong_length"
+        if tuple(names) != self.names:
+            return "wrong_names"
+        if not math.isfinite(t) or not all(math.isfinite(v) for v in (*position, *velocity)):
+            return "non_finite"
+        if self.last_time is not None:
+            if t == self.last_time:
+                return "repeated_stamp"
+            if t < self.last_time:
+                return "out_of_order_stamp"
+        return None
+
+    @property
+    def rejected(self) -> int:
+        return sum(self.counts[r] for r in REJECTIONS)
+
+    def verdict(self, topic: str) -> Verdict:
+        values: dict[str, Any] = {"accepted": self.accepted, "rejected": self.rejected,
+                                  "gaps": self.counts[GAP]}
+        values.update({r: self.counts[r] for r in REJECTIONS})
+        if self.rejected:
+            kinds = ", ".join(f"{self.counts[r]} {r}" for r in REJECTIONS if self.counts[r])
+            gaps = f"; {self.counts[GAP]} gaps" if self.counts[GAP] else ""
+            return (WARN, f"{self.rejected} bad {topic} samples ignored ({kinds}){gaps}; the "
+                          f"state is kept from the last good sample", values)
+        if self.counts[GAP]:
+            return (WARN, f"{self.counts[GAP]} gaps in the {topic} samples (integrated across "
+                          f"exactly, but the input between the samples is interpolated)", values)
+        return (OK, f"{topic} samples regular", values)
+
+
+# -- impact limits ----------------------------------------------------------------------------
+
+def impact_limit_verdict(impacts: Iterable[Any], velocity_limit: float, energy_limit: float
+                         ) -> Verdict:
+    """ERROR if any impact (objects with ``velocity_before``, ``energy``, ``time``, ``wall``)
+    exceeds the velocity or the energy limit; the worst one is named."""
+    worst_v = max(impacts, key=lambda i: abs(i.velocity_before), default=None)
+    impacts = list(impacts) if not isinstance(impacts, list) else impacts
+    worst_e = max(impacts, key=lambda i: i.energy, default=None)
+    values: dict[str, Any] = {"velocity_limit": velocity_limit, "energy_limit": energy_limit,
+                              "impacts": len(impacts)}
+    if worst_v is None:
+        return (OK, "no impacts yet", values)
+    values.update({"max_velocity": abs(worst_v.velocity_before), "max_energy": worst_e.energy})
+    problems = []
+    if abs(worst_v.velocity_before) > velocity_limit:
+        problems.append(f"hit the {_wall_name(worst_v.wall)} at {abs(worst_v.velocity_before):.3g} "
+                        f"rad/s (t = {worst_v.time:.6g} s), above the limit {velocity_limit:g} rad/s")
+    if worst_e.energy > energy_limit:
+        problems.append(f"an impact on the {_wall_name(worst_e.wall)} dissipated "
+                        f"{worst_e.energy:.4g} J (t = {worst_e.time:.6g} s), above the limit "
+                        f"{energy_limit:g} J")
+    if problems:
+        return (ERROR, "the passenger " + " and ".join(problems) + ": risk of injury", values)
+    return (OK, f"impacts within the limits (max {values['max_velocity']:.3g} rad/s, "
+                f"{values['max_energy']:.4g} J)", values)
+
+
+class ImpactPeaks:
+    """Running maxima of impact velocity and energy (what :func:`impact_limit_verdict` needs)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.fastest = None
+        self.most_energetic = None
+
+    def add(self, impact: Any) -> None:
+        self.count += 1
+        if self.fastest is None or abs(impact.velocity_before) > abs(self.fastest.velocity_before):
+            self.fastest = impact
+        if self.most_energetic is None or impact.energy > self.most_energetic.energy:
+            self.most_energetic = impact
+
+    def verdict(self, velocity_limit: float, energy_limit: float) -> Verdict:
+        peaks = [i for i in (self.fastest, self.most_energetic) if i is not None]
+        level, message, values = impact_limit_verdict(peaks, velocity_limit, energy_limit)
+        values["impacts"] = self.count
+        return level, message, values
+
+
+def _wall_name(wall: int) -> str:
+    return {1: "front wall", 2: "rear wall"}.get(wall, f"wall {wall}")
+
+
+# -- orbit stability --------------------------------------------------------------------------
+
+BIFURCATION_WORDS = {
+    "period_doubling": ("a period-doubling bifurcation (an eigenvalue near -1)",
+                        "a slightly rougher road makes the passenger's impacts alternate "
+                        "between two different patterns (period-2 motion, then chaos)"),
+    "saddle_node": ("a saddle-node bifurcation (an eigenvalue near +1)",
+                    "the regular impact motion can vanish suddenly and the passenger jump to a "
+                    "different, possibly more violent, impact motion"),
+    "neimark_sacker": ("a Neimark-Sacker bifurcation (complex eigenvalues near the unit circle)",
+                       "the impact timing can start to drift (quasi-periodic, irregular "
+                       "impacts)"),
+}
+
+
+def stable_orbit(orbits: Sequence[Any]) -> Any | None:
+    """The stable period-1 orbit the monitor follows: the stable one with the fewest forcing
+    periods N (then the least impact energy), or ``None``."""
+    stable = [o for o in orbits if o.is_stable]
+    if not stable:
+        return None
+    return min(stable, key=lambda o: (o.periods, sum(o.impact_energy)))
+
+
+def stability_verdict(orbits: Sequence[Any], margin: float, proximity=None) -> Verdict:
+    """ERROR if no stable period-1 orbit exists; WARN if the stable orbit's eigenvalues are
+    within ``margin`` of a bifurcation (naming which); else OK.
+
+    ``proximity(eigenvalues) -> {"period_doubling": d, "saddle_node": d, "neimark_sacker": d}``
+    (default :func:`vehicle_passenger.model.periodic.bifurcation_proximity`).
+    """
+    if proximity is None:
+        from .periodic import bifurcation_proximity as proximity
+    values: dict[str, Any] = {"orbits": len(orbits),
+                              "unstable_orbits": sum(1 for o in orbits if not o.is_stable),
+                              "margin": margin}
+    orbit = stable_orbit(orbits)
+    if orbit is None:
+        if orbits:
+            values["classifications"] = ", ".join(o.classification for o in orbits)
+            return (ERROR, "no stable period-1 impact motion (the period-1 orbits are "
+                           f"{values['classifications']}): the passenger's impacts will be "
+                           "irregular (period-2 or chaotic)", values)
+        return (ERROR, "no period-1 impact motion exists for these parameters: the passenger's "
+                       "impacts will be irregular (period-2 or chaotic) or it does not reach "
+                       "both walls", values)
+    distances = proximity(orbit.eigenvalues)
+    values.update({"classification": orbit.classification, "periods": orbit.periods,
+                   "velocity_i": orbit.velocity_i, "phase_i": orbit.phase_i})
+    for k, lam in enumerate(orbit.eigenvalues):
+        values[f"eigenvalue_{k + 1}"] = f"{complex(lam).real:.6g}{complex(lam).imag:+.6g}i"
+    values.update({f"distance_{name}": d for name, d in distances.items()})
+    near = sorted((d, name) for name, d in distances.items() if d < margin)
+    if near:
+        d, name = near[0]
+        what, meaning = BIFURCATION_WORDS[name]
+        return (WARN, f"the stable period-1 impact motion ({orbit.classification}) is close to "
+                      f"{what}, distance {d:.3g} < {margin:g}: {meaning}", values)
+    return (OK, f"stable period-1 impact motion ({orbit.classification}): the passenger hits "
+                f"the front and the rear wall once every {orbit.periods} road period(s), "
+                f"regularly", values)
+
+
+# -- observed impacts against the predicted orbit --------------------------------------------
+
+def wrap_angle(angle: float) -> float:
+    """``angle`` wrapped into (-π, π]."""
+    wrapped = math.remainder(angle, 2.0 * math.pi)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+def impact_phase(time: float, omega: float) -> float:
+    """The forcing phase ωt mod 2π of an impact at ``time`` (rad, in [0, 2π))."""
+    return (omega * time) % (2.0 * math.pi)
+
+
+@dataclass
+class OrbitMonitor:
+    """Compares observed front-wall impacts with a predicted period-1 orbit.
+
+    After ``settle_time`` of simulation time from ``t_start`` (the start or the last parameter
+    change), the front-wall impacts of the last ``window`` orbit periods (``window × N × T``)
+    must each have a phase ωt mod 2π within ``phase_tolerance`` of ``predicted_phase`` and a
+    velocity (the same quantity as ``predicted_velocity``) within ``velocity_tolerance``, and
+    there must be one per orbit period (± 1 over the window).
+    """
+
+    omega: float
+    periods: int
+    predicted_phase: float | None
+    predicted_velocity: float | None
+    t_start: float
+    settle_time: float = 10.0
+    window: int = 4
+    phase_tolerance: float = 0.05
+    velocity_tolerance: float = 0.05
+    recent: deque = field(default_factory=lambda: deque(maxlen=4096))
+    now: float = -math.inf
+
+    @property
+    def orbit_period(self) -> float:
+        return self.periods * 2.0 * math.pi / self.omega
+
+    def add(self, time: float, wall: int, velocity: float) -> None:
+        """One observed impact (``velocity`` the same quantity as ``predicted_velocity``)."""
+        self.now = max(self.now, time)
+        if wall == 1:
+            self.recent.append((time, velocity))
+
+    def advance(self, time: float) -> None:
+        """Simulation time has reached ``time`` (e.g. from a rear-wall impact)."""
+        self.now = max(self.now, time)
+
+    def verdict(self) -> Verdict:
+        values: dict[str, Any] = {"settle_time": self.settle_time, "window_periods": self.window,
+                                  "phase_tolerance": self.phase_tolerance,
+                                  "velocity_tolerance": self.velocity_tolerance}
+        if self.predicted_phase is None:
+            return (OK, "no stable orbit predicted: nothing to compare the impacts with", values)
+        if self.now - self.t_start < self.settle_time:
+            return (OK, "settling: observed impacts are compared with the predicted orbit after "
+                        f"{self.settle_time:g} s of simulation time", values)
+        span = self.window * self.orbit_period
+        window = [(t, v) for t, v in self.recent
+                  if t >= max(self.now - span, self.t_start + self.settle_time)]
+        values.update({"front_impacts_in_window": len(window),
+                       "predicted_phase": self.predicted_phase,
+                       "predicted_velocity": self.predicted_velocity})
+        elapsed = min(span, self.now - self.t_start - self.settle_time)
+        expected = elapsed / self.orbit_period
+        if not window:
+            if expected < 1.0:
+                return (OK, "settling: no front-wall impact since the settling time yet", values)
+            return (WARN, f"no front-wall impact in the last {elapsed:.3g} s although the "
+                          f"predicted orbit hits it every {self.orbit_period:.3g} s: the passenger "
+                          "does not follow the predicted period-1 motion", values)
+        phase_error = max(abs(wrap_angle(self.omega * t - self.predicted_phase))
+                          for t, _ in window)
+        velocity_error = max(abs(v - self.predicted_velocity) for _, v in window)
+        values.update({"max_phase_error": phase_error, "max_velocity_error": velocity_error})
+        problems = []
+        if phase_error > self.phase_tolerance:
+            problems.append(f"front-wall impact phase off by {phase_error:.3g} rad "
+                            f"(tolerance {self.phase_tolerance:g})")
+        if velocity_error > self.velocity_tolerance:
+            problems.append(f"front-wall impact velocity off by {velocity_error:.3g} rad/s "
+                            f"(tolerance {self.velocity_tolerance:g})")
+        if len(window) > expected + 1.0:
+            problems.append(f"{len(window)} front-wall impacts where the orbit has "
+                            f"{expected:.3g}")
+        if problems:
+            return (WARN, "observed impacts do not follow the predicted period-1 orbit ("
+                          + "; ".join(problems) + "): the passenger's motion is not the "
+                          "predicted regular one (still settling, another attractor, or "
+                          "irregular impacts)", values)
+        return (OK, f"observed front-wall impacts follow the predicted orbit (phase within "
+                    f"{phase_error:.2g} rad, velocity within {velocity_error:.2g} rad/s)", values)

@@ -1,0 +1,211 @@
+"""What every node shares: model and node parameters declared from the tables with descriptors,
+run-time validation with the model's reasons, ``/diagnostics`` reporting and stamp conversion."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from vehicle_passenger.model.parameters import (SPECS_BY_NAME, ParameterError, Parameters,
+                                                make_parameters)
+from vehicle_passenger.nodes.parameters import NODE_SPECS_BY_NAME
+
+SAMPLE_DEPTH = 1000
+SAMPLE_QOS = QoSProfile(depth=SAMPLE_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+IMPACT_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DIAGNOSTICS_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+_TYPES = {"double": Parameter.Type.DOUBLE, "integer": Parameter.Type.INTEGER,
+          "bool": Parameter.Type.BOOL}
+
+
+def stamp_to_seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def seconds_to_stamp(t: float) -> Time:
+    ns = round(t * 1e9)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def model_descriptor(name: str) -> ParameterDescriptor:
+    spec = SPECS_BY_NAME[name]
+    low = ">" if spec.exclusive_minimum else ">="
+    bounds = [f"{low} {spec.minimum:g}"] if math.isfinite(spec.minimum) else []
+    if math.isfinite(spec.maximum):
+        bounds.append(f"<= {spec.maximum:g}")
+    descriptor = ParameterDescriptor(
+        name=name, type=Parameter.Type.DOUBLE.value,
+        description=f"{spec.description} ({spec.symbol}) [{spec.unit}]",
+        additional_constraints=", ".join(bounds))
+    if math.isfinite(spec.minimum) and math.isfinite(spec.maximum):
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
+    return descriptor
+
+
+def node_descriptor(name: str) -> ParameterDescriptor:
+    spec = NODE_SPECS_BY_NAME[name]
+    unit = f" [{spec.unit}]" if spec.unit else ""
+    descriptor = ParameterDescriptor(
+        name=name, type=_TYPES[spec.type].value, description=spec.description + unit,
+        additional_constraints=spec.range_text(), read_only=spec.read_only)
+    bounded = math.isfinite(spec.minimum) and math.isfinite(spec.maximum)
+    if bounded and spec.type == "double":
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
+    elif bounded and spec.type == "integer":
+        descriptor.integer_range = [IntegerRange(
+            from_value=int(spec.minimum), to_value=int(spec.maximum), step=1)]
+    return descriptor
+
+
+class Diagnostics:
+    """The node's ``/diagnostics`` statuses: published at 1 Hz of wall time and whenever a
+    check's level or message changes.
+
+    A check is a function returning a verdict ``(level, message, values)``
+    (:mod:`vehicle_passenger.model.monitoring`); :meth:`refresh` re-evaluates one now.
+    """
+
+    def __init__(self, node: Node, period: float = 1.0):
+        self._node = node
+        self._checks: dict[str, Any] = {}
+        self._statuses: dict[str, DiagnosticStatus] = {}
+        self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+        self._timer = node.create_timer(period, self.publish,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def add(self, check: str, verdict) -> None:
+        """Register ``verdict() -> (level, message, values)`` under ``check``."""
+        self._checks[check] = verdict
+        self.refresh(check)
+
+    def refresh(self, check: str) -> None:
+        """Re-evaluate ``check``; publish at once if its level or message changed."""
+        level, message, values = self._checks[check]()
+        previous = self._statuses.get(check)
+        status = self._status(check, level, message, values)
+        self._statuses[check] = status
+        if previous is None or previous.level != status.level or previous.message != message:
+            self._send()
+
+    def _status(self, check, level, message, values) -> DiagnosticStatus:
+        return DiagnosticStatus(
+            level=bytes([level]), name=f"{self._node.get_name()}: {check}", message=message,
+            hardware_id=self._node.get_fully_qualified_name(),
+            values=[KeyValue(key=k, value=_text(v)) for k, v in (values or {}).items()])
+
+    def level(self, check: str) -> int | None:
+        status = self._statuses.get(check)
+        return None if status is None else status.level[0]
+
+    def message(self, check: str) -> str | None:
+        status = self._statuses.get(check)
+        return None if status is None else status.message
+
+    def publish(self) -> None:
+        """Re-evaluate every check and publish them all (the 1 Hz timer)."""
+        for check, verdict in self._checks.items():
+            self._statuses[check] = self._status(check, *verdict())
+        self._send()
+
+    def _send(self) -> None:
+        if not self._statuses:
+            return
+        msg = DiagnosticArray(status=list(self._statuses.values()))
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._publisher.publish(msg)
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.9g}"
+    return str(value)
+
+
+class ModelNode(Node):
+    """A node with model parameters (names of DESIGN.md) and node parameters, declared with
+    descriptors and validated at run time with the model's reasons.
+
+    Subclasses list ``MODEL_PARAMETERS`` / ``NODE_PARAMETERS`` and override
+    :meth:`on_parameters_changed`.  ``self.params`` is the current :class:`Parameters` (values
+    not declared by the node keep the paper's defaults); ``self.settings`` the node parameters.
+    """
+
+    MODEL_PARAMETERS: tuple[str, ...] = ()
+    NODE_PARAMETERS: tuple[str, ...] = ()
+
+    def __init__(self, node_name: str, **kwargs: Any):
+        super().__init__(node_name, **kwargs)
+        for name in self.MODEL_PARAMETERS:
+            self.declare_parameter(name, float(SPECS_BY_NAME[name].default),
+                                   model_descriptor(name))
+        for name in self.NODE_PARAMETERS:
+            spec = NODE_SPECS_BY_NAME[name]
+            self.declare_parameter(name, spec.default, node_descriptor(name))
+        values = {n: self.get_parameter(n).value for n in self.MODEL_PARAMETERS}
+        problems = [(n, SPECS_BY_NAME[n].check(v)) for n, v in values.items()]
+        problems += [(n, NODE_SPECS_BY_NAME[n].check(self.get_parameter(n).value))
+                     for n in self.NODE_PARAMETERS]
+        problems = [(n, r) for n, r in problems if r]
+        if problems:
+            raise ParameterError(problems)
+        self.params: Parameters = make_parameters(**values)
+        self.settings: dict[str, Any] = {n: self.get_parameter(n).value
+                                         for n in self.NODE_PARAMETERS}
+        self.check_settings(self.params, self.settings)
+        self.diagnostics = Diagnostics(self)
+        self.add_on_set_parameters_callback(self._validate)
+        self.add_post_set_parameters_callback(self._apply)
+
+    def _validate(self, parameters: Iterable[Parameter]) -> SetParametersResult:
+        try:
+            self._candidate(parameters)
+        except ParameterError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _candidate(self, parameters: Iterable[Parameter]) -> tuple[Parameters, dict[str, Any]]:
+        model: dict[str, Any] = {}
+        node: dict[str, Any] = {}
+        problems = []
+        for p in parameters:
+            if p.name in self.MODEL_PARAMETERS:
+                model[p.name] = p.value
+            elif p.name in self.NODE_PARAMETERS:
+                reason = NODE_SPECS_BY_NAME[p.name].check(p.value)
+                if reason:
+                    problems.append((p.name, reason))
+                node[p.name] = p.value
+        if problems:
+            raise ParameterError(problems)
+        params = make_parameters(self.params, **model) if model else self.params
+        self.check_settings(params, {**self.settings, **node})
+        return params, node
+
+    def check_settings(self, params: Parameters, settings: dict[str, Any]) -> None:
+        """Raise :class:`ParameterError` if the combination is not acceptable (override)."""
+
+    def _apply(self, parameters: list[Parameter]) -> None:
+        params, node = self._candidate(parameters)
+        model_changed = params != self.params
+        self.params = params
+        self.settings.update(node)
+        if model_changed or node:
+            self.on_parameters_changed(model_changed, set(node))
+
+    def on_parameters_changed(self, model_changed: bool, settings_changed: set[str]) -> None:
+        """Called after accepted changes (override)."""

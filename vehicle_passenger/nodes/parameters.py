@@ -1,0 +1,144 @@
+"""The node-only ROS parameters (not model parameters), defined once.
+
+Pure data: importing this module does not import rclpy, so the command line (``--set
+NAME=VALUE``), the documentation and the nodes all read the same table.  The model's parameters
+are in :data:`vehicle_passenger.model.parameters.PARAMETER_SPECS`; this table holds what only the
+ROS pipeline needs (sampling, pacing, initial state, monitoring limits).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class NodeParameterSpec:
+    """One node parameter: name, ROS type ("double", "integer" or "bool"), default, unit."""
+
+    name: str
+    type: str
+    default: Any
+    unit: str
+    description: str
+    nodes: tuple[str, ...]
+    minimum: float = -math.inf
+    maximum: float = math.inf
+    exclusive_minimum: bool = False
+    #: read-only parameters are fixed at start-up (set them with --params-file / overrides)
+    read_only: bool = False
+
+    def check(self, value: Any) -> str | None:
+        """The reason ``value`` is not acceptable, or ``None``."""
+        if self.type == "bool":
+            return None if isinstance(value, bool) else f"must be true or false, got {value!r}"
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return f"must be a number, got {value!r}"
+        if self.type == "integer" and int(value) != value:
+            return f"must be an integer, got {value!r}"
+        if not math.isfinite(value):
+            return f"must be finite, got {value!r}"
+        unit = "" if self.unit in ("", "–") else f" {self.unit}"
+        if self.exclusive_minimum and value <= self.minimum:
+            return f"must be > {self.minimum:g}{unit}, got {value!r}"
+        if value < self.minimum:
+            return f"must be >= {self.minimum:g}{unit}, got {value!r}"
+        if value > self.maximum:
+            return f"must be <= {self.maximum:g}{unit}, got {value!r}"
+        return None
+
+    def coerce(self, value: Any) -> Any:
+        """``value`` converted to this parameter's ROS type (e.g. ``--set`` floats)."""
+        if self.type == "double":
+            return float(value)
+        if self.type == "integer":
+            return int(value)
+        return bool(value)
+
+    def range_text(self) -> str:
+        if self.type == "bool":
+            return "true / false"
+        low = ">" if self.exclusive_minimum else "≥"
+        if math.isfinite(self.minimum) and math.isfinite(self.maximum):
+            return f"[{self.minimum:g}, {self.maximum:g}]"
+        if math.isfinite(self.minimum):
+            return f"{low} {self.minimum:g}"
+        return "any"
+
+
+_N = NodeParameterSpec
+_INPUT_NODES = ("vehicle_node", "passenger_node")
+
+NODE_PARAMETER_SPECS: tuple[NodeParameterSpec, ...] = (
+    _N("sample_rate", "double", 1000.0, "Hz",
+       "road samples per second of simulation time; sample k is stamped t = k / sample_rate",
+       ("terrain_node",), 0.0, 1e6, exclusive_minimum=True, read_only=True),
+    _N("realtime_factor", "double", 1.0, "–",
+       "simulation seconds per wall-clock second; 0 = as fast as the graph consumes the samples "
+       "(back-pressure: no sample is dropped)", ("terrain_node",), 0.0, 1e4),
+    _N("duration", "double", 0.0, "s",
+       "simulation time after which the terrain stops publishing (0 = forever)",
+       ("terrain_node",), 0.0),
+    _N("publish_clock", "bool", False, "",
+       "also publish the simulation time on /clock (one message per sample)", ("terrain_node",),
+       read_only=True),
+    _N("max_samples_ahead", "integer", 200, "samples",
+       "back-pressure window: never publish more than this many samples beyond the last "
+       "passenger/state stamp seen (applies while passenger/state has a publisher; 0 = off)",
+       ("terrain_node",), 0, 900),
+    _N("theta0", "double", 0.0, "rad",
+       "initial relative angle Θ(t0) of the passenger (between the walls; 0 = upright)",
+       ("passenger_node",), read_only=True),
+    _N("theta_dot0", "double", 0.0, "rad/s", "initial relative angular velocity Θ̇(t0)",
+       ("passenger_node",), read_only=True),
+    _N("gap_factor", "double", 1.5, "–",
+       "an input interval longer than gap_factor × the nominal (first) interval counts as a gap",
+       _INPUT_NODES, 1.0, exclusive_minimum=True),
+    _N("velocity_limit", "double", 10.0, "rad/s",
+       "ERROR when an impact's |Θ̇| just before exceeds this", ("stability_node",), 0.0,
+       exclusive_minimum=True),
+    _N("energy_limit", "double", 1000.0, "J",
+       "ERROR when an impact dissipates more energy than this", ("stability_node",), 0.0,
+       exclusive_minimum=True),
+    _N("bifurcation_margin", "double", 0.1, "–",
+       "WARN when an eigenvalue of the stable period-1 orbit is closer than this to a "
+       "bifurcation (λ = -1, λ = +1 or |λ| = 1)", ("stability_node",), 0.0,
+       exclusive_minimum=True),
+    _N("settle_time", "double", 10.0, "s",
+       "simulation time after the start or a parameter change before observed impacts are "
+       "compared with the predicted orbit", ("stability_node",), 0.0),
+    _N("orbit_window", "integer", 4, "periods",
+       "number of recent forcing periods (× the orbit's N) over which observed front-wall "
+       "impacts are compared with the prediction", ("stability_node",), 1, 1000),
+    _N("phase_tolerance", "double", 0.05, "rad",
+       "allowed difference between observed and predicted front-wall impact phase ωt mod 2π",
+       ("stability_node",), 0.0, exclusive_minimum=True),
+    _N("velocity_tolerance", "double", 0.05, "rad/s",
+       "allowed difference between observed and predicted front-wall impact velocity",
+       ("stability_node",), 0.0, exclusive_minimum=True),
+)
+NODE_PARAMETER_NAMES: tuple[str, ...] = tuple(s.name for s in NODE_PARAMETER_SPECS)
+NODE_SPECS_BY_NAME: dict[str, NodeParameterSpec] = {s.name: s for s in NODE_PARAMETER_SPECS}
+
+#: The model parameters (names of DESIGN.md) each node declares.
+CHASSIS_PARAMETERS = ("chassis_mass", "chassis_inertia", "front_stiffness", "rear_stiffness",
+                      "front_damping", "rear_damping", "half_wheelbase", "passenger_mass")
+ROAD_PARAMETERS = ("amplitude", "wavelength", "speed", "half_wheelbase")
+
+
+def node_parameter_names(node: str) -> tuple[str, ...]:
+    """The node-only parameters ``node`` declares."""
+    return tuple(s.name for s in NODE_PARAMETER_SPECS if node in s.nodes)
+
+
+def node_parameter_table_markdown() -> str:
+    """The documentation's table of node parameters, generated from the specs."""
+    rows = ["| name | nodes | type | unit | default | range | meaning |",
+            "|---|---|---|---|---|---|---|"]
+    for s in NODE_PARAMETER_SPECS:
+        default = str(s.default).lower() if s.type == "bool" else f"{s.default:g}"
+        ro = " (read-only at run time)" if s.read_only else ""
+        rows.append(f"| `{s.name}` | {', '.join(s.nodes)} | {s.type} | {s.unit or '–'} | "
+                    f"{default} | {s.range_text()} | {s.description}{ro} |")
+    return "\n".join(rows)

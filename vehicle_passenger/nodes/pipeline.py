@@ -1,0 +1,187 @@
+"""pipeline: terrain → vehicle → passenger → stability in one process on one EventsExecutor.
+
+:class:`Pipeline` builds the nodes from :data:`NODE_CLASSES` (add e.g. the recorder with
+``Pipeline(extra_nodes=[...])`` or :meth:`Pipeline.add_node`), waits until every publisher is
+matched with the pipeline's subscribers, then starts the terrain (the clock).  The
+``vehicle-passenger run`` command and the tests use it in-process; ``ros2 run vehicle_passenger
+pipeline --ros-args --params-file config/paper.yaml`` runs it as one executable.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable, Iterable, Mapping
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from vehicle_passenger import interfaces
+from vehicle_passenger.model.monitoring import LEVEL_NAMES, OK
+from vehicle_passenger.model.parameters import SPECS_BY_NAME
+from vehicle_passenger.model.simulate import Impact
+from vehicle_passenger.nodes.common import DIAGNOSTICS_QOS, IMPACT_QOS, stamp_to_seconds
+from vehicle_passenger.nodes.parameters import NODE_SPECS_BY_NAME
+from vehicle_passenger.nodes.passenger_node import PassengerNode
+from vehicle_passenger.nodes.stability_node import StabilityNode
+from vehicle_passenger.nodes.terrain_node import TerrainNode
+from vehicle_passenger.nodes.vehicle_node import VehicleNode
+
+#: The pipeline's nodes, in data-flow order.
+NODE_CLASSES = (TerrainNode, VehicleNode, PassengerNode, StabilityNode)
+_WALLS = {frame: wall for wall, frame in interfaces.WALL_FRAMES.items()}
+
+
+def parameter_overrides(values: Mapping[str, Any]) -> list[Parameter]:
+    """ROS parameter overrides from ``{name: value}`` (model and node names), typed as each
+    parameter is declared (``--set`` gives floats; integers and booleans are converted)."""
+    out = []
+    for name, value in values.items():
+        if name in SPECS_BY_NAME:
+            value = float(value)
+        elif name in NODE_SPECS_BY_NAME:
+            value = NODE_SPECS_BY_NAME[name].coerce(value)
+        out.append(Parameter(name, value=value))
+    return out
+
+
+class ImpactLog(Node):
+    """Collects ``passenger/impacts`` and the WARN/ERROR statuses seen on ``/diagnostics``."""
+
+    def __init__(self, **kwargs):
+        super().__init__("impact_log", **kwargs)
+        self.impacts: list[Impact] = []
+        self.warnings: dict[tuple[str, str], int] = {}  # (status name, message) -> level
+        self.statuses: dict[str, tuple[int, str]] = {}  # latest level/message per status name
+        self.create_subscription(Vector3Stamped, "passenger/impacts", self._on_impact, IMPACT_QOS)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics,
+                                 DIAGNOSTICS_QOS)
+
+    def _on_impact(self, msg: Vector3Stamped) -> None:
+        v = msg.vector
+        self.impacts.append(Impact(stamp_to_seconds(msg.header.stamp),
+                                   _WALLS.get(msg.header.frame_id, 0), v.x, v.y, v.z))
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            level = status.level[0]
+            self.statuses[status.name] = (level, status.message)
+            if level != OK:
+                self.warnings.setdefault((status.name, status.message), level)
+
+    def warning_lines(self) -> list[str]:
+        return [f"{LEVEL_NAMES.get(level, level)}: {name}: {message}"
+                for (name, message), level in self.warnings.items()]
+
+
+class Pipeline:
+    """The nodes of :data:`NODE_CLASSES` (plus ``extra_nodes``) on one EventsExecutor."""
+
+    def __init__(self, *, context=None, overrides: Mapping[str, Any] | None = None,
+                 node_classes: Iterable[type] = NODE_CLASSES, extra_nodes: Iterable[Node] = (),
+                 impact_log: bool = False):
+        self.context = context
+        params = parameter_overrides(overrides or {})
+        self.nodes: list[Node] = []
+        self.executor = EventsExecutor(context=context)
+        try:
+            for cls in node_classes:
+                extra = {"autostart": False} if cls is TerrainNode else {}
+                self.add_node(cls(context=context, parameter_overrides=params, **extra))
+            if impact_log:
+                self.add_node(ImpactLog(context=context))
+            for node in extra_nodes:
+                self.add_node(node)
+        except Exception:
+            self.destroy()
+            raise
+
+    def add_node(self, node: Node) -> Node:
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def node(self, cls: type) -> Any:
+        return next(n for n in self.nodes if isinstance(n, cls))
+
+    @property
+    def terrain(self) -> TerrainNode:
+        return self.node(TerrainNode)
+
+    @property
+    def vehicle(self) -> VehicleNode:
+        return self.node(VehicleNode)
+
+    @property
+    def passenger(self) -> PassengerNode:
+        return self.node(PassengerNode)
+
+    @property
+    def stability(self) -> StabilityNode:
+        return self.node(StabilityNode)
+
+    @property
+    def impact_log(self) -> ImpactLog:
+        return self.node(ImpactLog)
+
+    def matched(self) -> bool:
+        """Every publisher is matched with every subscriber of its topic in the pipeline."""
+        wanted: dict[str, int] = {}
+        for node in self.nodes:
+            for sub in node.subscriptions:
+                wanted[sub.topic_name] = wanted.get(sub.topic_name, 0) + 1
+        return all(pub.get_subscription_count() >= wanted.get(pub.topic_name, 0)
+                   for node in self.nodes for pub in node.publishers)
+
+    def start(self, timeout: float = 10.0) -> None:
+        """Wait until the graph is connected, then start the terrain (the clock)."""
+        if not self.spin_until(self.matched, timeout):
+            raise RuntimeError(f"the pipeline's publishers were not matched within {timeout} s")
+        self.terrain.start()
+
+    def spin_until(self, condition: Callable[[], bool], timeout: float | None,
+                   step: float = 0.05, on_step: Callable[[], None] | None = None) -> bool:
+        """Spin until ``condition()`` or ``timeout`` wall seconds (None: no limit)."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not condition():
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+            self.executor.spin_once(timeout_sec=step)
+            if on_step is not None:
+                on_step()
+        return True
+
+    def finished(self) -> bool:
+        """The terrain has published its last sample and the passenger has processed it."""
+        terrain, passenger = self.terrain, self.passenger
+        done = (terrain.finished and passenger.gate.last_time is not None
+                and passenger.gate.last_time >= terrain.sim_time - 0.5 / terrain.rate)
+        if done and any(isinstance(n, ImpactLog) for n in self.nodes):
+            done = len(self.impact_log.impacts) >= passenger.impact_count
+        return done
+
+    def destroy(self) -> None:
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.nodes = []
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    pipeline = None
+    try:
+        pipeline = Pipeline()
+        pipeline.start()
+        pipeline.spin_until(pipeline.finished, None, step=0.1)
+        pipeline.spin_until(lambda: False, 1.0)  # let the last diagnostics out
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if pipeline is not None:
+            pipeline.destroy()
+        rclpy.try_shutdown()

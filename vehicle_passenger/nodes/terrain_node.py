@@ -1,0 +1,174 @@
+"""terrain_node: the road under both axles, sampled in simulation time — the pipeline's clock.
+
+Sample ``k`` is stamped ``t = k / sample_rate`` (computed from the index, so there is no drift)
+and carries ``y1, y2, ẏ1, ẏ2`` of Eq. (3) at ``t``.  Pacing: ``realtime_factor`` simulation
+seconds per wall second, or 0 for as fast as the graph consumes.  Back-pressure: while
+``passenger/state`` has a publisher, the node never runs more than ``max_samples_ahead`` samples
+beyond the last ``passenger/state`` stamp it has seen, so no sample is ever dropped by the
+keep-last(1000) queues.  Samples are published in batches per timer tick.
+
+``amplitude``, ``wavelength``, ``speed`` (and ``half_wheelbase``) may change while running; the
+change applies from the next sample on, in the paper's convention ``y1 = A sin ωt`` with the
+new ω (the phase is not made continuous, so that the stability node's predicted orbit — which
+assumes that convention — stays valid; the chassis filters the step in the road).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+
+from vehicle_passenger import interfaces
+from vehicle_passenger.model.monitoring import OK, WARN
+from vehicle_passenger.model.terrain import Terrain
+from vehicle_passenger.nodes.common import (CLOCK_QOS, SAMPLE_QOS, ModelNode, seconds_to_stamp,
+                                            stamp_to_seconds)
+from vehicle_passenger.nodes.parameters import ROAD_PARAMETERS, node_parameter_names
+
+#: Wall-clock period of the publishing timer, s.
+TICK = 0.005
+#: At most this many samples per tick or acknowledgement (keeps the executor responsive).
+MAX_BATCH = 500
+
+
+class TerrainNode(ModelNode):
+    MODEL_PARAMETERS = ROAD_PARAMETERS
+    NODE_PARAMETERS = node_parameter_names("terrain_node")
+
+    def __init__(self, *, autostart: bool = True, **kwargs):
+        super().__init__("terrain_node", **kwargs)
+        self.terrain = Terrain.from_parameters(self.params)
+        self.rate = float(self.settings["sample_rate"])
+        self.next_index = 0
+        self.acked_index = -1  # index of the last passenger/state stamp seen
+        self.running = False
+        self._anchor = (0.0, 0)  # (wall time, sample index) of the pacing origin
+        self._road = self.create_publisher(JointState, "terrain/road", SAMPLE_QOS)
+        self._clock_out = (self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
+                       if self.settings["publish_clock"] else None)
+        self._ack = self.create_subscription(JointState, "passenger/state", self._on_ack,
+                                             SAMPLE_QOS)
+        self._timer = self.create_timer(TICK, self.pump)
+        self._lag = 0.0
+        self.diagnostics.add("pacing", self._pacing_verdict)
+        if autostart:
+            self.start()
+
+    # -- pacing -------------------------------------------------------------------------------
+    def start(self) -> None:
+        self.running = True
+        self._anchor = (time.monotonic(), self.next_index)
+        self.diagnostics.refresh("pacing")
+
+    def _pacing_verdict(self):
+        values = {"samples": self.next_index, "sim_time": max(self.sim_time, 0.0),
+                  "acknowledged": self.acked_index + 1, "backpressure": self._backpressure(),
+                  "realtime_factor": self.settings["realtime_factor"],
+                  "lag_s": self._lag}
+        rtf = self.settings["realtime_factor"]
+        if not self.running:
+            return OK, "waiting to start", values
+        if self.finished:
+            return OK, (f"finished: {self.next_index} samples published up to t = "
+                        f"{self.sim_time:.6g} s"), values
+        if rtf > 0 and self._lag > 0.5:
+            return WARN, (f"the graph cannot keep up with realtime_factor {rtf:g}: "
+                          "simulation time falls behind"), values
+        if rtf > 0:
+            return OK, f"running at realtime_factor {rtf:g}", values
+        return OK, "running as fast as the graph consumes the samples", values
+
+    @property
+    def last_index(self) -> float:
+        """Index of the last sample to publish (inf: forever)."""
+        duration = self.settings["duration"]
+        return math.floor(duration * self.rate + 1e-9) if duration > 0 else math.inf
+
+    @property
+    def finished(self) -> bool:
+        return self.next_index > self.last_index
+
+    @property
+    def sim_time(self) -> float:
+        return (self.next_index - 1) / self.rate
+
+    def _backpressure(self) -> bool:
+        return self.settings["max_samples_ahead"] > 0 and self._ack.get_publisher_count() > 0
+
+    def _target(self) -> float:
+        """The last index that may be published now."""
+        target = self.last_index
+        rtf = self.settings["realtime_factor"]
+        if rtf > 0:
+            wall0, k0 = self._anchor
+            due = k0 + math.floor((time.monotonic() - wall0) * rtf * self.rate)
+            self._lag = max(0.0, (due - self.next_index) / self.rate)
+            target = min(target, due)
+        if self._backpressure():
+            target = min(target, self.acked_index + self.settings["max_samples_ahead"])
+        return min(target, self.next_index + MAX_BATCH - 1)
+
+    def pump(self) -> None:
+        """Publish every sample that is due (timer tick or acknowledgement)."""
+        if not self.running or self.finished:
+            return
+        target = self._target()
+        if target < self.next_index:
+            return
+        indices = np.arange(self.next_index, int(target) + 1)
+        times = indices / self.rate
+        y1, y2, dy1, dy2 = self.terrain.heights(times)
+        for k, t in enumerate(times):
+            msg = JointState(name=list(interfaces.ROAD_JOINTS),
+                             position=[float(y1[k]), float(y2[k])],
+                             velocity=[float(dy1[k]), float(dy2[k])])
+            msg.header.stamp = seconds_to_stamp(float(t))
+            self._road.publish(msg)
+            if self._clock_out is not None:
+                self._clock_out.publish(ClockMsg(clock=msg.header.stamp))
+        self.next_index = int(target) + 1
+        if self.finished:
+            self.diagnostics.refresh("pacing")
+
+    def _on_ack(self, msg: JointState) -> None:
+        t = stamp_to_seconds(msg.header.stamp)
+        self.acked_index = max(self.acked_index, round(t * self.rate))
+        window = self.settings["max_samples_ahead"]
+        # Refill when half the window is consumed (batches instead of one sample per ack).
+        if self.next_index - self.acked_index <= window // 2 or self.settings["realtime_factor"]:
+            self.pump()
+
+    # -- parameters ---------------------------------------------------------------------------
+    def on_parameters_changed(self, model_changed, settings_changed) -> None:
+        if model_changed:
+            self.terrain = Terrain.from_parameters(self.params)
+        if "realtime_factor" in settings_changed:
+            self._anchor = (time.monotonic(), self.next_index)
+        self.diagnostics.refresh("pacing")
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = TerrainNode()
+        while rclpy.ok() and not node.finished:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        # Give subscribers a moment to take the last samples before the node goes away.
+        deadline = time.monotonic() + 1.0
+        while rclpy.ok() and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
