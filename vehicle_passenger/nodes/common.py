@@ -4,6 +4,7 @@ run-time validation with the model's reasons, ``/diagnostics`` reporting and sta
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any, Iterable
 
 from builtin_interfaces.msg import Time
@@ -33,6 +34,15 @@ _TYPES = {"double": Parameter.Type.DOUBLE, "integer": Parameter.Type.INTEGER,
 
 def stamp_to_seconds(stamp) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
+
+
+def serialized_stamp(data: bytes) -> float | None:
+    """``header.stamp`` (s) of a serialised (CDR) message that starts with a std_msgs/Header,
+    without deserialising it; ``None`` if the encapsulation is not plain CDR."""
+    if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
+        return None
+    sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    return sec + nanosec * 1e-9
 
 
 def seconds_to_stamp(t: float) -> Time:

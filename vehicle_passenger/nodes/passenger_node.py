@@ -35,6 +35,7 @@ class PassengerNode(ModelNode):
         self.impact_count = 0
         self.gate = SampleGate(interfaces.CHASSIS_JOINTS, self.settings["gap_factor"])
         self._state = self.create_publisher(JointState, "passenger/state", SAMPLE_QOS)
+        self._msg = JointState(name=list(interfaces.PASSENGER_JOINTS))
         self._impacts = self.create_publisher(Vector3Stamped, "passenger/impacts", IMPACT_QOS)
         self.create_subscription(JointState, "vehicle/state", self._on_chassis, SAMPLE_QOS)
         self.diagnostics.add("input", lambda: self.gate.verdict("vehicle/state"))
@@ -66,9 +67,9 @@ class PassengerNode(ModelNode):
                 for impact in impacts:
                     self._publish_impact(impact)
                 p = self.passenger
-                out = JointState(name=list(interfaces.PASSENGER_JOINTS),
-                                 position=[p.theta, p.theta + psi],  # θ = Θ + ψ, Eq. (1)
-                                 velocity=[p.theta_dot, p.theta_dot + psi_dot])
+                out = self._msg  # reused: publish() serialises at once
+                out.position = [p.theta, p.theta + psi]  # θ = Θ + ψ, Eq. (1)
+                out.velocity = [p.theta_dot, p.theta_dot + psi_dot]
                 out.header.stamp = msg.header.stamp
                 self._state.publish(out)
         if self.gate.last_problem is not None:

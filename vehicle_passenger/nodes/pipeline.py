@@ -18,7 +18,9 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from vehicle_passenger import interfaces
 from vehicle_passenger.model.monitoring import LEVEL_NAMES, OK
@@ -145,15 +147,28 @@ class Pipeline:
 
     def spin_until(self, condition: Callable[[], bool], timeout: float | None,
                    step: float = 0.05, on_step: Callable[[], None] | None = None) -> bool:
-        """Spin until ``condition()`` or ``timeout`` wall seconds (None: no limit)."""
-        deadline = None if timeout is None else time.monotonic() + timeout
-        while not condition():
-            if deadline is not None and time.monotonic() >= deadline:
-                return False
-            self.executor.spin_once(timeout_sec=step)
+        """Spin until ``condition()`` or ``timeout`` wall seconds (None: no limit).
+
+        ``condition`` (and ``on_step``) are checked every ``step`` wall seconds by a timer, so
+        the executor's own loop runs the callbacks in between.
+        """
+        if condition():
+            return True
+        done = Future()
+
+        def check() -> None:
             if on_step is not None:
                 on_step()
-        return True
+            if condition() and not done.done():
+                done.set_result(True)
+
+        timer = self.nodes[0].create_timer(step, check,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        try:
+            self.executor.spin_until_future_complete(done, timeout_sec=timeout)
+        finally:
+            self.nodes[0].destroy_timer(timer)
+        return done.done() or condition()
 
     def finished(self) -> bool:
         """The terrain has published its last sample and the passenger has processed it."""

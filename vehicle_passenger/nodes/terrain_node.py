@@ -28,7 +28,7 @@ from vehicle_passenger import interfaces
 from vehicle_passenger.model.monitoring import OK, WARN
 from vehicle_passenger.model.terrain import Terrain
 from vehicle_passenger.nodes.common import (CLOCK_QOS, SAMPLE_QOS, ModelNode, seconds_to_stamp,
-                                            stamp_to_seconds)
+                                            serialized_stamp)
 from vehicle_passenger.nodes.parameters import ROAD_PARAMETERS, node_parameter_names
 
 #: Wall-clock period of the publishing timer, s.
@@ -50,10 +50,12 @@ class TerrainNode(ModelNode):
         self.running = False
         self._anchor = (0.0, 0)  # (wall time, sample index) of the pacing origin
         self._road = self.create_publisher(JointState, "terrain/road", SAMPLE_QOS)
+        self._msg = JointState(name=list(interfaces.ROAD_JOINTS))
         self._clock_out = (self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
-                       if self.settings["publish_clock"] else None)
+                           if self.settings["publish_clock"] else None)
+        # Only the stamp of passenger/state matters here: take it serialized (no deserialisation).
         self._ack = self.create_subscription(JointState, "passenger/state", self._on_ack,
-                                             SAMPLE_QOS)
+                                             SAMPLE_QOS, raw=True)
         self._timer = self.create_timer(TICK, self.pump)
         self._lag = 0.0
         self.diagnostics.add("pacing", self._pacing_verdict)
@@ -124,20 +126,22 @@ class TerrainNode(ModelNode):
         indices = np.arange(self.next_index, int(target) + 1)
         times = indices / self.rate
         y1, y2, dy1, dy2 = self.terrain.heights(times)
-        for k, t in enumerate(times):
-            msg = JointState(name=list(interfaces.ROAD_JOINTS),
-                             position=[float(y1[k]), float(y2[k])],
-                             velocity=[float(dy1[k]), float(dy2[k])])
-            msg.header.stamp = seconds_to_stamp(float(t))
-            self._road.publish(msg)
+        msg = self._msg
+        for k, t in enumerate(times.tolist()):
+            msg.position = [float(y1[k]), float(y2[k])]
+            msg.velocity = [float(dy1[k]), float(dy2[k])]
+            msg.header.stamp = seconds_to_stamp(t)
+            self._road.publish(msg)  # serialised at once: the message object can be reused
             if self._clock_out is not None:
                 self._clock_out.publish(ClockMsg(clock=msg.header.stamp))
         self.next_index = int(target) + 1
         if self.finished:
             self.diagnostics.refresh("pacing")
 
-    def _on_ack(self, msg: JointState) -> None:
-        t = stamp_to_seconds(msg.header.stamp)
+    def _on_ack(self, data: bytes) -> None:
+        t = serialized_stamp(data)
+        if t is None:
+            return
         self.acked_index = max(self.acked_index, round(t * self.rate))
         window = self.settings["max_samples_ahead"]
         # Refill when half the window is consumed (batches instead of one sample per ack).

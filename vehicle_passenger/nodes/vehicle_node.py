@@ -28,6 +28,7 @@ class VehicleNode(ModelNode):
         self.vehicle: StreamingVehicle | None = None
         self.gate = SampleGate(interfaces.ROAD_JOINTS, self.settings["gap_factor"])
         self._state = self.create_publisher(JointState, "vehicle/state", SAMPLE_QOS)
+        self._msg = JointState(name=list(interfaces.CHASSIS_JOINTS))
         self.create_subscription(JointState, "terrain/road", self._on_road, SAMPLE_QOS)
         self.diagnostics.add("input", lambda: self.gate.verdict("terrain/road"))
 
@@ -47,9 +48,10 @@ class VehicleNode(ModelNode):
                 self.gate.last_problem = "model_error"
                 self.get_logger().warning(f"road sample at t = {t!r} s rejected: {exc}")
             else:
-                out = JointState(name=list(interfaces.CHASSIS_JOINTS),
-                                 position=[float(state[0]), float(state[1])],
-                                 velocity=[float(state[2]), float(state[3])])
+                out = self._msg  # reused: publish() serialises at once
+                x, psi, dx, dpsi = state.tolist()
+                out.position = [x, psi]
+                out.velocity = [dx, dpsi]
                 out.header.stamp = msg.header.stamp
                 self._state.publish(out)
         if self.gate.last_problem is not None:
