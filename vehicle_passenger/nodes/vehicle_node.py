@@ -23,8 +23,10 @@ class VehicleNode(ModelNode):
     MODEL_PARAMETERS = CHASSIS_PARAMETERS
     NODE_PARAMETERS = node_parameter_names("vehicle_node")
 
-    def __init__(self, **kwargs):
+    def __init__(self, *, initial_state=None, **kwargs):
         super().__init__("vehicle_node", **kwargs)
+        #: ``(x, ψ, ẋ, ψ̇)`` at the first sample; ``None``: the steady response there.
+        self.initial_state = initial_state
         self.vehicle: StreamingVehicle | None = None
         self.gate = SampleGate(interfaces.ROAD_JOINTS, self.settings["gap_factor"])
         self._state = self.create_publisher(JointState, "vehicle/state", SAMPLE_QOS)
@@ -39,7 +41,7 @@ class VehicleNode(ModelNode):
             y = (*msg.position, *msg.velocity)
             try:
                 if self.vehicle is None:
-                    self.vehicle = StreamingVehicle(self.params, t, y)
+                    self.vehicle = StreamingVehicle(self.params, t, y, self.initial_state)
                     state = self.vehicle.state
                 else:
                     state = self.vehicle.step(t, *y)

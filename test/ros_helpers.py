@@ -1,0 +1,83 @@
+"""Helpers of the node tests: bounded spinning, a probe node that records topics, and
+parameter-service calls made the way an external tool (ros2 param set) makes them."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
+from rclpy.node import Node
+
+from vehicle_passenger.nodes.common import DIAGNOSTICS_QOS
+
+
+def spin_until(executor, condition: Callable[[], bool], timeout: float, step: float = 0.02
+               ) -> bool:
+    """Spin ``executor`` until ``condition()`` holds or ``timeout`` wall seconds pass."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=step)
+    return True
+
+
+class Probe(Node):
+    """Records ``/diagnostics`` statuses (latest and history) and calls parameter services."""
+
+    def __init__(self, **kwargs):
+        super().__init__("test_probe", **kwargs)
+        self.statuses: dict[str, tuple[int, str, dict]] = {}
+        self.history: list[tuple[str, int, str]] = []
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics,
+                                 DIAGNOSTICS_QOS)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            values = {kv.key: kv.value for kv in s.values}
+            self.statuses[s.name] = (s.level[0], s.message, values)
+            self.history.append((s.name, s.level[0], s.message))
+
+    def level(self, name: str) -> int | None:
+        status = self.statuses.get(name)
+        return None if status is None else status[0]
+
+    def set_remote(self, executor, node_name: str, name: str, value: float,
+                      timeout: float = 10.0):
+        """Set one double parameter of ``node_name`` through its set_parameters service;
+        returns the SetParametersResult."""
+        client = self.create_client(SetParameters, f"/{node_name}/set_parameters")
+        try:
+            assert spin_until(executor, client.service_is_ready, timeout), "no service"
+            request = SetParameters.Request(parameters=[ParameterMsg(
+                name=name, value=_value(value))])
+            future = client.call_async(request)
+            assert spin_until(executor, future.done, timeout), "no reply"
+            return future.result().results[0]
+        finally:
+            self.destroy_client(client)
+
+    def get_remote(self, executor, node_name: str, name: str, timeout: float = 10.0):
+        client = self.create_client(GetParameters, f"/{node_name}/get_parameters")
+        try:
+            assert spin_until(executor, client.service_is_ready, timeout), "no service"
+            future = client.call_async(GetParameters.Request(names=[name]))
+            assert spin_until(executor, future.done, timeout), "no reply"
+            value = future.result().values[0]
+            return {ParameterType.PARAMETER_DOUBLE: value.double_value,
+                    ParameterType.PARAMETER_INTEGER: value.integer_value,
+                    ParameterType.PARAMETER_BOOL: value.bool_value}.get(value.type)
+        finally:
+            self.destroy_client(client)
+
+
+def _value(value) -> ParameterValue:
+    if isinstance(value, bool):
+        return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    if isinstance(value, int):
+        return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
