@@ -1,0 +1,141 @@
+"""model/monitoring: input gate, impact limits, stability verdicts, orbit tracking (no ROS)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from vehicle_passenger.model.monitoring import (ERROR, OK, WARN, ImpactPeaks, OrbitMonitor,
+                                                SampleGate, impact_phase, stability_verdict,
+                                                stable_orbit, wrap_angle)
+from vehicle_passenger.model.parameters import make_parameters
+from vehicle_passenger.model.periodic import find_period1_orbits
+from vehicle_passenger.model.simulate import Impact, simulate
+
+NAMES = ("a", "b")
+
+
+def test_gate_rejects_and_counts():
+    gate = SampleGate(NAMES, gap_factor=1.5)
+    assert gate.check(0.0, NAMES, [0, 0], [0, 0]) is None
+    assert gate.check(0.001, NAMES, [0, 0], [0, 0]) is None
+    assert gate.check(0.001, NAMES, [1, 1], [0, 0]) == "repeated_stamp"
+    assert gate.check(0.0005, NAMES, [1, 1], [0, 0]) == "out_of_order_stamp"
+    assert gate.check(0.002, NAMES, [math.nan, 1], [0, 0]) == "non_finite"
+    assert gate.check(0.002, NAMES, [1, 1], [0, -math.inf]) == "non_finite"
+    assert gate.check(math.inf, NAMES, [1, 1], [0, 0]) == "non_finite"
+    assert gate.check(0.002, ("b", "a"), [1, 1], [0, 0]) == "wrong_names"
+    assert gate.check(0.002, (), [], []) == "wrong_length"
+    assert gate.check(0.002, NAMES, [1, 1, 1], [0, 0]) == "wrong_length"
+    assert gate.last_time == 0.001 and gate.rejected == 8
+    assert gate.check(0.002, NAMES, [0, 0], [0, 0]) is None
+    assert gate.counts["gap"] == 0
+    assert gate.check(0.004, NAMES, [0, 0], [0, 0]) is None  # accepted, but a gap
+    assert gate.counts["gap"] == 1 and gate.accepted == 4
+    level, message, values = gate.verdict("road")
+    assert level == WARN and "8 bad road samples ignored" in message and "1 gaps" in message
+    assert values["repeated_stamp"] == 1 and values["non_finite"] == 3
+
+
+def test_gate_verdicts_ok_and_gap_only():
+    gate = SampleGate(NAMES)
+    for k in range(5):
+        gate.check(k * 0.01, NAMES, [0, 0], [0, 0])
+    assert gate.verdict("road")[0] == OK
+    gate.check(0.1, NAMES, [0, 0], [0, 0])
+    level, message, _ = gate.verdict("road")
+    assert level == WARN and "gaps" in message
+
+
+def test_impact_limits():
+    peaks = ImpactPeaks()
+    assert peaks.verdict(5.0, 100.0)[0] == OK
+    peaks.add(Impact(1.0, 1, 4.0, -3.2, 50.0))
+    assert peaks.verdict(5.0, 100.0)[0] == OK
+    peaks.add(Impact(2.0, 2, -6.0, 4.8, 80.0))
+    level, message, values = peaks.verdict(5.0, 100.0)
+    assert level == ERROR and "rear wall at 6 rad/s" in message and "injury" in message
+    assert values["max_velocity"] == 6.0 and values["impacts"] == 2
+    peaks.add(Impact(3.0, 1, 1.0, -0.8, 150.0))
+    level, message, _ = peaks.verdict(10.0, 100.0)
+    assert level == ERROR and "150 J" in message and "front wall" in message
+
+
+class _Orbit:
+    def __init__(self, eigenvalues, stable=True, periods=1):
+        self.eigenvalues = eigenvalues
+        self.is_stable = stable
+        self.periods = periods
+        self.impact_energy = (1.0, 1.0)
+        self.classification = "test"
+        self.velocity_i = -5.0
+        self.phase_i = 1.0
+
+
+@pytest.mark.parametrize("eigenvalues, name", [
+    ((complex(-0.95), complex(0.2)), "period-doubling"),
+    ((complex(0.97), complex(0.2)), "saddle-node"),
+    ((complex(0.0, 0.95), complex(0.0, -0.95)), "Neimark-Sacker"),
+])
+def test_bifurcation_named(eigenvalues, name):
+    level, message, values = stability_verdict([_Orbit(eigenvalues)], margin=0.1)
+    assert level == WARN and name in message
+
+
+def test_no_stable_orbit_is_an_error():
+    level, message, _ = stability_verdict([_Orbit((complex(-1.4), complex(0.3)), False)], 0.1)
+    assert level == ERROR and "irregular (period-2 or chaotic)" in message
+    assert stability_verdict([], 0.1)[0] == ERROR
+    far = _Orbit((complex(0.0, 0.6), complex(0.0, -0.6)))
+    assert stability_verdict([far], 0.1)[0] == OK
+    assert stable_orbit([_Orbit((0j, 0j), False), far]) is far
+
+
+def test_wrap_and_phase():
+    assert wrap_angle(2 * math.pi + 0.1) == pytest.approx(0.1)
+    assert wrap_angle(-0.1) == pytest.approx(-0.1)
+    assert wrap_angle(math.pi) == pytest.approx(math.pi)
+    assert impact_phase(1.25, 2 * math.pi) == pytest.approx(0.5 * math.pi)
+
+
+def _monitor(orbit, omega, **kw):
+    return OrbitMonitor(omega=omega, periods=orbit.periods, predicted_phase=orbit.phase_i,
+                        predicted_velocity=orbit.velocity_i, t_start=0.0, **kw)
+
+
+def test_simulated_impacts_follow_the_predicted_stable_orbit():
+    """Independent route: the event-driven simulation settles on the orbit of Eq. (32)."""
+    params = make_parameters(amplitude=0.4)
+    orbit = stable_orbit(find_period1_orbits(params))
+    monitor = _monitor(orbit, params.omega, settle_time=30.0, window=4)
+    for impact in simulate(params, 0.0, 0.0, 0.0, 60.0).impacts:
+        monitor.add(impact.time, impact.wall, impact.velocity_after)
+    level, message, values = monitor.verdict()
+    assert level == OK and "follow the predicted orbit" in message, message
+    assert values["front_impacts_in_window"] >= 3
+
+
+def test_period_two_motion_does_not_follow_the_orbit():
+    """Past the period doubling the motion alternates; compared with the (unstable) period-1
+    orbit it is flagged."""
+    params = make_parameters(amplitude=0.47)
+    unstable = [o for o in find_period1_orbits(params) if o.classification ==
+                "saddle_second_kind"][0]
+    monitor = _monitor(unstable, params.omega, settle_time=30.0, window=4)
+    for impact in simulate(params, 0.0, 0.0, 0.0, 60.0).impacts:
+        monitor.add(impact.time, impact.wall, impact.velocity_after)
+    level, message, _ = monitor.verdict()
+    assert level == WARN and "do not follow" in message
+
+
+def test_monitor_settling_and_missing_impacts():
+    orbit = _Orbit((0j, 0j))
+    monitor = _monitor(orbit, 2 * math.pi, settle_time=5.0, window=2)
+    monitor.advance(3.0)
+    assert "settling" in monitor.verdict()[1]
+    monitor.advance(20.0)
+    level, message, _ = monitor.verdict()
+    assert level == WARN and "no front-wall impact" in message
+    none = OrbitMonitor(2 * math.pi, 1, None, None, 0.0)
+    assert none.verdict()[0] == OK
