@@ -126,6 +126,10 @@ class Diagnostics:
         status = self._statuses.get(check)
         return None if status is None else status.message
 
+    def current(self) -> dict[str, tuple[int, str]]:
+        """``{check: (level, message)}`` as last evaluated."""
+        return {check: (s.level[0], s.message) for check, s in self._statuses.items()}
+
     def publish(self) -> None:
         """Re-evaluate every check and publish them all (the 1 Hz timer)."""
         for check, verdict in self._checks.items():
