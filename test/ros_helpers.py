@@ -17,13 +17,20 @@ from vehicle_passenger.nodes.common import DIAGNOSTICS_QOS
 
 def spin_until(executor, condition: Callable[[], bool], timeout: float, step: float = 0.02
                ) -> bool:
-    """Spin ``executor`` until ``condition()`` holds or ``timeout`` wall seconds pass."""
+    """Spin ``executor`` until ``condition()`` holds or ``timeout`` wall seconds pass.
+
+    Between steps the nodes' ``tick()`` duties run: the tests create the package's nodes with
+    ``use_timers=False`` as the pipeline does (see ModelNode)."""
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
             return False
         executor.spin_once(timeout_sec=step)
+        for node in executor.get_nodes():
+            if hasattr(node, "tick"):
+                node.tick()
     return True
+
 
 
 class Probe(Node):

@@ -45,7 +45,7 @@ def test_vehicle_node_counts_and_survives_bad_road_samples(ros_context):
 
     params = make_parameters()
     terrain = Terrain.from_parameters(params)
-    node = VehicleNode(context=ros_context)
+    node = VehicleNode(context=ros_context, use_timers=False)
     feeder = Feeder("terrain/road", "vehicle/state", context=ros_context)
     probe = Probe(context=ros_context)
     ex = EventsExecutor(context=ros_context)
@@ -104,7 +104,7 @@ def test_passenger_node_keeps_its_state_on_bad_chassis_samples(ros_context):
     from vehicle_passenger.nodes.passenger_node import PassengerNode
 
     params = make_parameters()
-    node = PassengerNode(context=ros_context)
+    node = PassengerNode(context=ros_context, use_timers=False)
     feeder = Feeder("vehicle/state", "passenger/state", context=ros_context)
     probe = Probe(context=ros_context)
     ex = EventsExecutor(context=ros_context)
@@ -158,7 +158,7 @@ def test_diagnostics_layout(ros_context):
     """Status names '<node>: <check>', hardware_id the node's full name, OK at rest."""
     from vehicle_passenger.nodes.vehicle_node import VehicleNode
 
-    node = VehicleNode(context=ros_context)
+    node = VehicleNode(context=ros_context, use_timers=False)
     probe = Probe(context=ros_context)
     ex = EventsExecutor(context=ros_context)
     ex.add_node(node)

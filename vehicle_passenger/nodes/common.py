@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import struct
+import time
 from typing import Any, Iterable
 
 from builtin_interfaces.msg import Time
@@ -27,6 +28,10 @@ LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+#: One steady (wall) clock for every timer of the package's nodes: the EventsExecutor keeps one
+#: clock manager per clock object, so timers share this one instead of a Clock each.
+WALL_CLOCK = Clock(clock_type=ClockType.STEADY_TIME)
 
 _TYPES = {"double": Parameter.Type.DOUBLE, "integer": Parameter.Type.INTEGER,
           "bool": Parameter.Type.BOOL}
@@ -90,13 +95,20 @@ class Diagnostics:
     (:mod:`vehicle_passenger.model.monitoring`); :meth:`refresh` re-evaluates one now.
     """
 
-    def __init__(self, node: Node, period: float = 1.0):
+    def __init__(self, node: Node, period: float = 1.0, use_timer: bool = True):
         self._node = node
         self._checks: dict[str, Any] = {}
         self._statuses: dict[str, DiagnosticStatus] = {}
         self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
-        self._timer = node.create_timer(period, self.publish,
-                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._period = period
+        self._last = -math.inf
+        self._timer = (node.create_timer(period, self.publish, clock=WALL_CLOCK)
+                       if use_timer else None)
+
+    def tick(self) -> None:
+        """Publish if the 1 Hz timer is overdue (for loops that drive the node themselves)."""
+        if time.monotonic() - self._last >= self._period:
+            self.publish()
 
     def add(self, check: str, verdict) -> None:
         """Register ``verdict() -> (level, message, values)`` under ``check``."""
@@ -139,6 +151,7 @@ class Diagnostics:
     def _send(self) -> None:
         if not self._statuses:
             return
+        self._last = time.monotonic()
         msg = DiagnosticArray(status=list(self._statuses.values()))
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(msg)
@@ -162,8 +175,12 @@ class ModelNode(Node):
     MODEL_PARAMETERS: tuple[str, ...] = ()
     NODE_PARAMETERS: tuple[str, ...] = ()
 
-    def __init__(self, node_name: str, **kwargs: Any):
+    def __init__(self, node_name: str, *, use_timers: bool = True, **kwargs: Any):
         super().__init__(node_name, **kwargs)
+        #: False: the node creates no timers and whoever spins it calls :meth:`tick` (the
+        #: pipeline does: rclpy 7.1's EventsExecutor was seen to deadlock with timers under
+        #: heavy subscription traffic)
+        self.use_timers = use_timers
         for name in self.MODEL_PARAMETERS:
             self.declare_parameter(name, float(SPECS_BY_NAME[name].default),
                                    model_descriptor(name))
@@ -181,7 +198,7 @@ class ModelNode(Node):
         self.settings: dict[str, Any] = {n: self.get_parameter(n).value
                                          for n in self.NODE_PARAMETERS}
         self.check_settings(self.params, self.settings)
-        self.diagnostics = Diagnostics(self)
+        self.diagnostics = Diagnostics(self, use_timer=use_timers)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._apply)
 
@@ -223,3 +240,8 @@ class ModelNode(Node):
 
     def on_parameters_changed(self, model_changed: bool, settings_changed: set[str]) -> None:
         """Called after accepted changes (override)."""
+
+    def tick(self) -> None:
+        """Periodic duties, normally run by the node's timers; a loop that drives the
+        executor itself (:meth:`Pipeline.spin_until`) calls this too (override, call super)."""
+        self.diagnostics.tick()

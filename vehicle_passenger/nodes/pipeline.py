@@ -9,6 +9,7 @@ pipeline --ros-args --params-file config/paper.yaml`` runs it as one executable.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any, Callable, Iterable, Mapping
 
@@ -18,19 +19,18 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
-from rclpy.task import Future
 
 from vehicle_passenger import interfaces
 from vehicle_passenger.model.monitoring import LEVEL_NAMES, OK
 from vehicle_passenger.model.parameters import SPECS_BY_NAME
 from vehicle_passenger.model.simulate import Impact
-from vehicle_passenger.nodes.common import DIAGNOSTICS_QOS, IMPACT_QOS, stamp_to_seconds
+from vehicle_passenger.nodes.common import (DIAGNOSTICS_QOS, IMPACT_QOS, WALL_CLOCK,
+                                            stamp_to_seconds)
 from vehicle_passenger.nodes.parameters import NODE_SPECS_BY_NAME
 from vehicle_passenger.nodes.passenger_node import PassengerNode
 from vehicle_passenger.nodes.stability_node import StabilityNode
-from vehicle_passenger.nodes.terrain_node import TerrainNode
+from vehicle_passenger.nodes.terrain_node import TICK, TerrainNode
 from vehicle_passenger.nodes.vehicle_node import VehicleNode
 
 #: The pipeline's nodes, in data-flow order.
@@ -93,7 +93,8 @@ class Pipeline:
         try:
             for cls in node_classes:
                 extra = {"autostart": False} if cls is TerrainNode else {}
-                self.add_node(cls(context=context, parameter_overrides=params, **extra))
+                self.add_node(cls(context=context, parameter_overrides=params, use_timers=False,
+                                  **extra))
             if impact_log:
                 self.add_node(ImpactLog(context=context))
             for node in extra_nodes:
@@ -149,26 +150,34 @@ class Pipeline:
                    step: float = 0.05, on_step: Callable[[], None] | None = None) -> bool:
         """Spin until ``condition()`` or ``timeout`` wall seconds (None: no limit).
 
-        ``condition`` (and ``on_step``) are checked every ``step`` wall seconds by a timer, so
-        the executor's own loop runs the callbacks in between.
+        The pipeline's nodes have no timers (``use_timers=False``): this loop runs their
+        :meth:`tick` duties every :data:`TICK` wall seconds and checks ``condition`` /
+        calls ``on_step`` every ``step`` seconds.
         """
-        if condition():
-            return True
-        done = Future()
+        deadline = None if timeout is None else time.monotonic() + timeout
+        last_tick = last_step = -math.inf
+        while True:
+            now = time.monotonic()
+            if now - last_tick >= TICK:
+                last_tick = now
+                self.tick()
+            if now - last_step >= step:
+                last_step = now
+                if on_step is not None:
+                    on_step()
+                if condition():
+                    return True
+                if deadline is not None and now >= deadline:
+                    return False
+            self.executor.spin_once(timeout_sec=TICK)
 
-        def check() -> None:
-            if on_step is not None:
-                on_step()
-            if condition() and not done.done():
-                done.set_result(True)
-
-        timer = self.nodes[0].create_timer(step, check,
-                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-        try:
-            self.executor.spin_until_future_complete(done, timeout_sec=timeout)
-        finally:
-            self.nodes[0].destroy_timer(timer)
-        return done.done() or condition()
+    def tick(self) -> None:
+        """The nodes' periodic duties (publishing due samples, recomputation, 1 Hz
+        diagnostics), also run by their own timers; running them twice is harmless."""
+        for node in self.nodes:
+            duty = getattr(node, "tick", None)
+            if duty is not None:
+                duty()
 
     def finished(self) -> bool:
         """The terrain has published its last sample and the passenger has processed it."""

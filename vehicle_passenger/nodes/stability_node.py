@@ -20,7 +20,6 @@ from collections import deque
 import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -30,7 +29,7 @@ from vehicle_passenger.model.monitoring import (OK, ImpactPeaks, OrbitMonitor, s
 from vehicle_passenger.model.parameters import PARAMETER_NAMES
 from vehicle_passenger.model.periodic import find_period1_orbits, solve_period1
 from vehicle_passenger.model.simulate import Impact
-from vehicle_passenger.nodes.common import (IMPACT_QOS, LATCHED_QOS, ModelNode,
+from vehicle_passenger.nodes.common import (IMPACT_QOS, LATCHED_QOS, WALL_CLOCK, ModelNode,
                                             stamp_to_seconds)
 from vehicle_passenger.nodes.parameters import node_parameter_names
 
@@ -61,9 +60,9 @@ class StabilityNode(ModelNode):
         self.monitor = self._new_monitor(0.0)
         self._orbits = self.create_publisher(Float64MultiArray, "stability/orbits", LATCHED_QOS)
         self.create_subscription(Vector3Stamped, "passenger/impacts", self._on_impact, IMPACT_QOS)
-        self.create_timer(RECOMPUTE_PERIOD, self._recompute_if_needed,
-                          callback_group=MutuallyExclusiveCallbackGroup(),
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self.use_timers:
+            self.create_timer(RECOMPUTE_PERIOD, self._recompute_if_needed,
+                              callback_group=MutuallyExclusiveCallbackGroup(), clock=WALL_CLOCK)
         self.diagnostics.add("stability", self._stability_verdict)
         self.diagnostics.add("orbit tracking", self.monitor_verdict)
         self.diagnostics.add("impact limits", lambda: self.peaks.verdict(
@@ -79,6 +78,10 @@ class StabilityNode(ModelNode):
         values.update({"last_computation": kind, "computation_ms": seconds * 1e3,
                        "amplitude": self.params.amplitude})
         return level, message, values
+
+    def tick(self) -> None:
+        super().tick()
+        self._recompute_if_needed()
 
     def _recompute_if_needed(self) -> None:
         if self._dirty:

@@ -56,7 +56,8 @@ class TerrainNode(ModelNode):
         # Only the stamp of passenger/state matters here: take it serialized (no deserialisation).
         self._ack = self.create_subscription(JointState, "passenger/state", self._on_ack,
                                              SAMPLE_QOS, raw=True)
-        self._timer = self.create_timer(TICK, self.pump)
+        if self.use_timers:
+            self.create_timer(TICK, self.pump)
         self._lag = 0.0
         self.diagnostics.add("pacing", self._pacing_verdict)
         if autostart:
@@ -137,6 +138,10 @@ class TerrainNode(ModelNode):
         self.next_index = int(target) + 1
         if self.finished:
             self.diagnostics.refresh("pacing")
+
+    def tick(self) -> None:
+        super().tick()
+        self.pump()
 
     def _on_ack(self, data: bytes) -> None:
         t = serialized_stamp(data)

@@ -1,0 +1,69 @@
+"""``vehicle-passenger run``: the pipeline in-process from the command line."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import pytest
+
+from conftest import private_domain_id
+from vehicle_passenger import cli
+from vehicle_passenger.commands import run as run_command
+from vehicle_passenger.model.parameters import ParameterError, make_parameters
+from vehicle_passenger.model.simulate import simulate
+
+pytestmark = pytest.mark.timeout(120)
+
+
+def _parse(argv):
+    parser = cli._Parser(prog="vehicle-passenger run")
+    cli.add_common_arguments(parser)
+    run_command.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def test_execute_reports_the_impacts(ros_context):
+    params = make_parameters()
+    status = io.StringIO()
+    report = run_command.execute(params, {"duration": 6.0, "realtime_factor": 0.0},
+                                 context=ros_context, status=status)
+    offline = simulate(params, 0.0, 0.0, 0.0, 6.0)
+    assert report["samples"] == 6001
+    assert [i["wall"] for i in report["impacts"]] == [i.wall for i in offline.impacts]
+    assert report["impacts"][0]["time"] == pytest.approx(offline.impacts[0].time, abs=1e-6)
+    assert report["orbit_text"] == "stable_focus"
+    assert report["wall_time"] > 0 and report["realtime_factor"] > 0
+    assert "samples 6001" in status.getvalue() and "orbit: stable_focus" in status.getvalue()
+    out = io.StringIO()
+    run_command.print_summary(report, out)
+    text = out.getvalue()
+    assert f"impacts: {len(offline.impacts)} (front wall" in text
+    assert "period-1 orbit: stable_focus" in text and "warnings: none" in text
+
+
+def test_json_document_only_on_stdout(capfd):
+    args = _parse(["--duration", "3", "--json", "--set", "amplitude=0.47",
+                   "--domain-id", str(private_domain_id())])
+    assert run_command.run(args) == 0
+    captured = capfd.readouterr()
+    document = json.loads(captured.out)
+    assert set(document) == {"impacts", "warnings", "samples", "wall_time", "realtime_factor"}
+    assert document["samples"] == 3001
+    assert set(document["impacts"][0]) == {"time", "wall", "velocity_before", "velocity_after",
+                                           "energy"}
+    assert any("no stable period-1 impact motion" in w for w in document["warnings"])
+    assert "t = " in captured.err  # the status line goes to stderr
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["--theta0", "2.0"], "--theta0"),
+    (["--set", "max_samples_ahead=2000"], "max_samples_ahead"),
+    (["--realtime-factor", "-1"], "realtime_factor"),
+    (["--set", "sample_rte=10"], "sample_rte"),
+    (["--duration", "-5"], "--duration"),
+])
+def test_bad_options_are_parameter_errors(argv, name):
+    with pytest.raises(ParameterError) as info:
+        run_command.run(_parse(["--domain-id", str(private_domain_id()), *argv]))
+    assert name in info.value.names
