@@ -26,6 +26,11 @@ setup(
     entry_points={
         "console_scripts": [
             "vehicle-passenger = vehicle_passenger.cli:main",
+            "terrain_node = vehicle_passenger.nodes.terrain_node:main",
+            "vehicle_node = vehicle_passenger.nodes.vehicle_node:main",
+            "passenger_node = vehicle_passenger.nodes.passenger_node:main",
+            "stability_node = vehicle_passenger.nodes.stability_node:main",
+            "pipeline = vehicle_passenger.nodes.pipeline:main",
         ],
     },
 )

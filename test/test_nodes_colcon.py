@@ -1,0 +1,113 @@
+"""Packaging: ``colcon build`` of a copy of the package, then an installed executable from
+``install/vehicle_passenger/lib/vehicle_passenger/`` run with ``--ros-args --params-file``."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from ros_helpers import spin_until
+from vehicle_passenger import interfaces
+from vehicle_passenger.nodes.common import SAMPLE_QOS, seconds_to_stamp
+
+pytestmark = pytest.mark.timeout(240)
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE_FILES = ("setup.py", "setup.cfg", "package.xml", "resource", "config", "vehicle_passenger")
+
+
+def _colcon() -> str:
+    candidate = Path(sys.executable).with_name("colcon")
+    assert candidate.is_file(), "colcon is not installed in this environment (requirements.txt)"
+    return str(candidate)
+
+
+@pytest.fixture(scope="module")
+def install(tmp_path_factory) -> Path:
+    base = tmp_path_factory.mktemp("colcon")
+    src = base / "src" / "vehicle_passenger"
+    src.mkdir(parents=True)
+    for name in PACKAGE_FILES:
+        path = ROOT / name
+        if path.is_dir():
+            shutil.copytree(path, src / name,
+                            ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copy2(path, src / name)
+    result = subprocess.run(
+        [_colcon(), "--log-base", str(base / "log"), "build", "--base-paths", str(base / "src"),
+         "--build-base", str(base / "build"), "--install-base", str(base / "install")],
+        cwd=base, capture_output=True, text=True, timeout=180)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return base / "install" / "vehicle_passenger"
+
+
+def test_install_layout(install):
+    lib = install / "lib" / "vehicle_passenger"
+    for exe in ("terrain_node", "vehicle_node", "passenger_node", "stability_node", "pipeline",
+                "vehicle-passenger"):
+        assert os.access(lib / exe, os.X_OK), exe
+    share = install / "share" / "vehicle_passenger"
+    assert (share / "package.xml").is_file()
+    assert (share / "config" / "paper.yaml").is_file()
+    assert (install / "share" / "ament_index" / "resource_index" / "packages" /
+            "vehicle_passenger").is_file()
+
+
+def test_installed_passenger_node_runs(install, ros_context):
+    """The installed passenger_node, started with the packaged parameters file, answers chassis
+    samples with passenger states and exits cleanly on SIGINT."""
+    site = next((install / "lib").glob("python3*/site-packages"))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
+               PYTHONPATH=str(site),  # the installed copy, not the source tree
+               AMENT_PREFIX_PATH=os.pathsep.join([str(install), sys.prefix]),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    exe = install / "lib" / "vehicle_passenger" / "passenger_node"
+    params = install / "share" / "vehicle_passenger" / "config" / "paper.yaml"
+    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(params)],
+                            cwd=install, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    node = Node("colcon_probe", context=ros_context)
+    ex = EventsExecutor(context=ros_context)
+    ex.add_node(node)
+    received: list[JointState] = []
+    pub = node.create_publisher(JointState, "vehicle/state", SAMPLE_QOS)
+    node.create_subscription(JointState, "passenger/state", received.append, SAMPLE_QOS)
+    try:
+        assert spin_until(ex, lambda: pub.get_subscription_count() > 0 and
+                          node.count_publishers("passenger/state") > 0, 60.0), \
+            "the installed passenger_node did not appear on the graph"
+        for k in range(50):
+            t = k / 1000.0
+            msg = JointState(name=list(interfaces.CHASSIS_JOINTS),
+                             position=[0.0, 0.01 * math.sin(2 * math.pi * t)],
+                             velocity=[0.0, 0.02 * math.pi * math.cos(2 * math.pi * t)])
+            msg.header.stamp = seconds_to_stamp(t)
+            pub.publish(msg)
+        assert spin_until(ex, lambda: len(received) >= 50, 30.0), len(received)
+        assert list(received[-1].name) == list(interfaces.PASSENGER_JOINTS)
+        assert all(math.isfinite(v) for v in received[-1].position)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 20.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert proc.returncode == 0, proc.stdout.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+        ex.shutdown()
+        node.destroy_node()
