@@ -1,0 +1,109 @@
+"""Throughput of the node pipeline beside the bare messaging floor, measured in the same run.
+
+* floor: a trivial JointState publisher/subscriber pair on one EventsExecutor, published in
+  batches of 100 and waited for (the same batching as the terrain node);
+* pipeline: terrain → vehicle → passenger → stability at 1 kHz of simulation time, as fast as
+  the graph consumes (realtime_factor 0), samples/s and the resulting real-time factor;
+* the stability node's recomputation after a parameter change (warm start) and at start (cold).
+
+    AMENT_PREFIX_PATH=.venv ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST .venv/bin/python bench/bench_pipeline.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+import rclpy  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+from vehicle_passenger.nodes.common import SAMPLE_QOS, seconds_to_stamp  # noqa: E402
+
+
+def floor(context, n: int) -> float:
+    """Messages per second through one JointState publisher/subscriber pair."""
+    a, b = Node("floor_pub", context=context), Node("floor_sub", context=context)
+    ex = EventsExecutor(context=context)
+    ex.add_node(a)
+    ex.add_node(b)
+    got = []
+    pub = a.create_publisher(JointState, "floor", SAMPLE_QOS)
+    b.create_subscription(JointState, "floor", lambda m: got.append(m.header.stamp.nanosec),
+                          SAMPLE_QOS)
+    while pub.get_subscription_count() == 0:
+        ex.spin_once(timeout_sec=0.01)
+    msg = JointState(name=["front_road", "rear_road"])
+    start = time.perf_counter()
+    for k in range(n):
+        msg.position = [0.1 * k, 0.2]
+        msg.velocity = [0.3, 0.4]
+        msg.header.stamp = seconds_to_stamp(k / 1000.0)
+        pub.publish(msg)
+        if k % 100 == 99 or k == n - 1:
+            while len(got) < k + 1:
+                ex.spin_once(timeout_sec=1.0)
+    elapsed = time.perf_counter() - start
+    ex.shutdown()
+    a.destroy_node()
+    b.destroy_node()
+    return n / elapsed
+
+
+def pipeline(context, duration: float) -> tuple[float, float, list[float]]:
+    from vehicle_passenger.nodes.pipeline import Pipeline
+
+    p = Pipeline(context=context, overrides={"duration": duration, "realtime_factor": 0.0})
+    try:
+        p.start()
+        start = time.perf_counter()
+        assert p.spin_until(p.finished, 600.0)
+        elapsed = time.perf_counter() - start
+        samples = p.terrain.next_index
+        stability = p.stability
+        cold = list(stability.compute_times)
+        warm = []
+        for k in range(20):  # parameter changes → warm-started recomputation
+            stability.params = stability.params.replace(amplitude=0.40 + 0.001 * (k % 10))
+            stability.recompute()
+            warm.append(stability.compute_times[-1])
+        return samples / elapsed, elapsed, cold + warm
+    finally:
+        p.destroy()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated seconds")
+    parser.add_argument("--floor-messages", type=int, default=20000)
+    args = parser.parse_args()
+    context = Context()
+    rclpy.init(context=context, domain_id=200 + os.getpid() % 30)
+    try:
+        floor_rate = floor(context, args.floor_messages)
+        rate, elapsed, times = pipeline(context, args.duration)
+    finally:
+        rclpy.try_shutdown(context=context)
+    cold, warm = times[0], times[1:]
+    print(f"floor    (JointState pub/sub pair, one EventsExecutor): {floor_rate:9.0f} msgs/s")
+    print(f"pipeline (terrain→vehicle→passenger→stability, 1 kHz): {rate:9.0f} samples/s "
+          f"= {rate / 1000.0:.2f}× real time ({args.duration:g} s simulated in {elapsed:.2f} s)")
+    print(f"pipeline / floor: {rate / floor_rate:.3f} samples per floor message "
+          f"(each sample crosses 3 topics + the back-pressure stamp)")
+    print(f"stability recomputation: cold {cold * 1e3:.1f} ms at start, warm median "
+          f"{statistics.median(warm) * 1e3:.3f} ms, max {max(warm) * 1e3:.3f} ms "
+          f"(n = {len(warm)})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
