@@ -1,0 +1,67 @@
+"""config/pipeline.yaml, the node parameter table and the parameters-file loading of the nodes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from vehicle_passenger.model.parameters import read_parameters_file
+from vehicle_passenger.nodes.parameters import (NODE_PARAMETER_SPECS, NODE_SPECS_BY_NAME,
+                                                node_parameter_table_markdown)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_pipeline_yaml_holds_the_table_defaults():
+    file = read_parameters_file(ROOT / "config" / "pipeline.yaml")
+    assert set(file.values) == set(NODE_SPECS_BY_NAME)
+    for name, value in file.values.items():
+        spec = NODE_SPECS_BY_NAME[name]
+        assert spec.check(value) is None, name
+        assert type(value) is {"double": float, "integer": int, "bool": bool}[spec.type], name
+        assert value == spec.default, name
+
+
+def test_every_spec_default_is_acceptable_and_documented():
+    table = node_parameter_table_markdown()
+    for spec in NODE_PARAMETER_SPECS:
+        assert spec.check(spec.default) is None
+        assert f"`{spec.name}`" in table
+    assert NODE_SPECS_BY_NAME["max_samples_ahead"].check(1.5) is not None
+    assert NODE_SPECS_BY_NAME["publish_clock"].check(1) is not None
+
+
+def test_nodes_load_both_parameter_files(tmp_path):
+    """--ros-args --params-file paper.yaml --params-file a node file: the node sections apply
+    to their node only, /** to all; descriptors carry units and ranges.  (Its own Context in a
+    private domain, like the ros_context fixture, because the files are init arguments.)"""
+    import rclpy
+    from rclpy.context import Context
+
+    from conftest import private_domain_id
+    from vehicle_passenger.nodes.stability_node import StabilityNode
+    from vehicle_passenger.nodes.terrain_node import TerrainNode
+
+    custom = tmp_path / "custom.yaml"
+    custom.write_text("/**:\n  ros__parameters:\n    amplitude: 0.45\n"
+                      "terrain_node:\n  ros__parameters:\n    sample_rate: 500.0\n"
+                      "stability_node:\n  ros__parameters:\n    settle_time: 3.0\n")
+    context = Context()
+    rclpy.init(context=context, domain_id=private_domain_id(), args=[
+        "--ros-args", "--params-file", str(ROOT / "config" / "paper.yaml"),
+        "--params-file", str(ROOT / "config" / "pipeline.yaml"), "--params-file", str(custom)])
+    try:
+        terrain = TerrainNode(context=context, use_timers=False, autostart=False)
+        stability = StabilityNode(context=context, use_timers=False)
+        assert terrain.params.amplitude == 0.45 and stability.params.amplitude == 0.45
+        assert terrain.rate == 500.0 and terrain.settings["realtime_factor"] == 1.0
+        assert stability.settings["settle_time"] == 3.0
+        assert stability.params.seat_damping == 0.0 and stability.params.half_wheelbase == 1.1
+        descriptor = terrain.describe_parameter("amplitude")
+        assert "[m]" in descriptor.description and ">= 0" in descriptor.additional_constraints
+        restitution = stability.describe_parameter("front_restitution")
+        assert restitution.floating_point_range[0].to_value == 1.0
+        assert terrain.describe_parameter("sample_rate").read_only
+        terrain.destroy_node()
+        stability.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
