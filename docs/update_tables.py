@@ -21,8 +21,8 @@ DOC = ROOT / "docs" / "PIPELINE.md"
 
 def render(text: str) -> str:
     for name, table in TABLES.items():
-        pattern = re.compile(rf"(<!-- BEGIN {name} -->\n).*?(\n<!-- END {name} -->)", re.S)
-        text = pattern.sub(lambda m: m.group(1) + table() + m.group(2), text)
+        pattern = re.compile(rf"(<!-- BEGIN {name} -->\n)(?:.*?\n)?(<!-- END {name} -->)", re.S)
+        text = pattern.sub(lambda m: m.group(1) + table() + "\n" + m.group(2), text)
     return text
 
 
