@@ -61,6 +61,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"vehicle-passenger {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. piped into `head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -236,6 +236,9 @@ def read_parameters_file(path: str | Path) -> ParameterFile:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "somewhere"
         problem = getattr(exc, "problem", None) or str(exc)
+        context, context_mark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+        if context and context_mark is not None and context_mark.line != getattr(mark, "line", -1):
+            problem += f" ({context} at line {context_mark.line + 1})"
         raise ParameterError([(f"{path}", f"{where}: malformed YAML: {problem}")]) from None
 
     def fail(node: Any, reason: str) -> ParameterError:

@@ -81,11 +81,13 @@ def integrate_vehicle(p: Parameters, t_span, state0, t_eval, rtol=1e-11, atol=1e
 
 
 def simulate_ivp(p: Parameters, t0: float, theta0: float, theta_dot0: float, duration: float,
-                 rtol: float = 1e-10, atol: float = 1e-12, method: str = "DOP853"):
+                 rtol: float = 1e-10, atol: float = 1e-12, method: str = "DOP853",
+                 min_speed: float = 1e-3):
     """Impacts ``[(time, wall, Θ̇-, Θ̇+)]`` of Eq. (13) by ``solve_ivp`` with wall events.
 
-    Integrates the absolute angle θ (Θ = θ - ψ) under the steady pitch of the paper.  Meant for
-    flights that hit the walls at speed (no chatter handling).
+    Integrates the absolute angle θ (Θ = θ - ψ) under the steady pitch of the paper.  It cannot
+    follow chatter (a geometric series of impacts), so it stops once a post-impact speed falls
+    below ``min_speed`` rad/s.
     """
     psi = paper_steady_pitch(p)
     m, L = p.passenger_mass, p.bar_length
@@ -121,6 +123,8 @@ def simulate_ivp(p: Parameters, t0: float, theta0: float, theta_dot0: float, dur
         before = dtheta_hit - psi(t_hit, 1)
         after = -mu[wall] * before
         impacts.append((t_hit, wall, before, after))
+        if abs(after) < min_speed:
+            break
         t = t_hit
         z = [walls[wall] + psi(t_hit), after + psi(t_hit, 1)]
     return impacts

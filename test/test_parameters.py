@@ -1,0 +1,105 @@
+"""Parameters: the paper's set, overrides by name, one clear reason per bad value."""
+
+import math
+
+import pytest
+
+from vehicle_passenger.model.parameters import (PARAMETER_NAMES, PARAMETER_SPECS, ParameterError,
+                                                Parameters, load_parameters, make_parameters,
+                                                parse_assignment, read_parameters_file)
+
+
+def test_default_file_is_the_papers_section_4_set():
+    p = load_parameters()
+    assert p == Parameters()
+    assert (p.chassis_mass, p.chassis_inertia, p.front_stiffness, p.rear_stiffness) == (
+        1200.0, 2500.0, 30e3, 40e3)
+    assert (p.passenger_mass, p.bar_length, p.seat_stiffness, p.front_wall, p.rear_wall) == (
+        150.0, 0.6, 400.0, 0.5, 0.3)
+    assert p.half_wheelbase == 1.1
+    assert p.period == pytest.approx(1.0)
+    # Sec. 4: Θ_r1 ≈ 0.9851, Θ_r2 ≈ -0.5236.
+    assert p.front_wall_angle == pytest.approx(0.9851, abs=1e-4)
+    assert p.rear_wall_angle == pytest.approx(-0.5236, abs=1e-4)
+
+
+def test_overrides_by_name_and_replace():
+    p = load_parameters(overrides={"amplitude": 0.1, "seat_damping": 100})
+    assert (p.amplitude, p.seat_damping) == (0.1, 100.0)
+    assert p.replace(speed=20.0).period == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("name,value,fragment", [
+    ("chassis_mass", -1.0, "must be > 0"),
+    ("passenger_mass", 0.0, "must be > 0"),
+    ("bar_length", 0.0, "must be > 0"),
+    ("wavelength", -10.0, "must be > 0"),
+    ("front_wall", 0.6, "must be < bar_length"),
+    ("rear_wall", 0.7, "must be < bar_length"),
+    ("front_restitution", 1.2, "must be <= 1"),
+    ("rear_restitution", -0.1, "must be >= 0"),
+    ("amplitude", math.nan, "must be finite"),
+    ("speed", math.inf, "must be finite"),
+    ("seat_damping", True, "must be a number"),
+])
+def test_bad_values_are_rejected_with_their_name_and_reason(name, value, fragment):
+    with pytest.raises(ParameterError) as info:
+        make_parameters(**{name: value})
+    assert info.value.names == (name,)
+    assert fragment in str(info.value)
+
+
+def test_every_bad_value_is_reported_and_nothing_is_clamped():
+    with pytest.raises(ParameterError) as info:
+        make_parameters(amplitude=-1.0, front_restitution=2.0, colour=3.0)
+    assert set(info.value.names) == {"amplitude", "front_restitution", "colour"}
+    assert "unknown parameter" in str(info.value)
+
+
+def test_unknown_name_suggests_the_closest():
+    with pytest.raises(ParameterError, match="did you mean 'amplitude'"):
+        make_parameters(amplitud=0.1)
+
+
+def test_spec_table_covers_every_field():
+    assert [s.name for s in PARAMETER_SPECS] == list(PARAMETER_NAMES)
+    for spec in PARAMETER_SPECS:
+        assert spec.check(spec.default) is None, spec.name
+
+
+def test_parse_assignment():
+    assert parse_assignment("amplitude=0.25") == ("amplitude", 0.25)
+    with pytest.raises(ParameterError, match="NAME=VALUE"):
+        parse_assignment("amplitude")
+    with pytest.raises(ParameterError, match="must be a number"):
+        parse_assignment("amplitude=big")
+
+
+def test_yaml_errors_name_the_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    amplitude: 0.4\n    speed: [1, 2\n")
+    with pytest.raises(ParameterError, match="line 4"):
+        read_parameters_file(bad)
+    bad.write_text("/**:\n  ros__parameters:\n    amplitude: 0.4\n    speed: fast\n")
+    with pytest.raises(ParameterError, match=r"speed: must be a number.*line 4"):
+        load_parameters(bad)
+    bad.write_text("/**:\n  parameters:\n    amplitude: 0.4\n")
+    with pytest.raises(ParameterError, match="ros__parameters"):
+        load_parameters(bad)
+    bad.write_text("/**:\n  ros__parameters:\n    amplitude: 0.4\n    colour: 3.0\n")
+    with pytest.raises(ParameterError, match=r"colour: unknown parameter.*line 4"):
+        load_parameters(bad)
+    with pytest.raises(ParameterError, match="cannot read"):
+        load_parameters(tmp_path / "missing.yaml")
+
+
+def test_node_sections_merge_and_extras_pass_through(tmp_path):
+    from vehicle_passenger.model.parameters import load_parameters_and_extras
+
+    f = tmp_path / "p.yaml"
+    f.write_text("/**:\n  ros__parameters:\n    amplitude: 0.3\n"
+                 "passenger_node:\n  ros__parameters:\n    seat_damping: 50.0\n"
+                 "    sample_rate: 500.0\n")
+    params, extras = load_parameters_and_extras(f, extra_names=["sample_rate"])
+    assert (params.amplitude, params.seat_damping) == (0.3, 50.0)
+    assert extras == {"sample_rate": 500.0}
