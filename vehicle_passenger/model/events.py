@@ -108,18 +108,7 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
     t = t_start
     vals = evaluate(t)
     min_step = 1e-13 * max(1.0, abs(t_stop)) + 1e-15
-
-    def gvals(v: Sequence[float], j: int) -> tuple[float, float, float]:
-        sigma, c = constraints[j]
-        return sigma * (v[0] - c), sigma * v[1], sigma * v[2]
-
-    def gfun(j: int) -> Callable[[float], tuple[float, float]]:
-        sigma, c = constraints[j]
-
-        def fn(x: float) -> tuple[float, float]:
-            v = evaluate(x)
-            return sigma * (v[0] - c), sigma * v[1]
-        return fn
+    walls = [(float(sigma), float(c)) for sigma, c in constraints]
 
     def dfun(x: float) -> tuple[float, float]:
         v = evaluate(x)
@@ -129,11 +118,14 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
                              ) -> tuple[float, int] | None:
         # f monotone on [a, b]: the constraint it moves towards is the only candidate.
         best = None
-        for j in range(len(constraints)):
-            ga = gvals(va, j)[0]
-            gb = gvals(vb, j)[0]
+        for j, (sigma, c) in enumerate(walls):
+            ga = sigma * (va[0] - c)
+            gb = sigma * (vb[0] - c)
             if gb <= 0.0 and ga > 0.0:
-                root = polish(gfun(j), a, b, ga, gb)
+                def fn(x: float, sigma=sigma, c=c) -> tuple[float, float]:
+                    v = evaluate(x)
+                    return sigma * (v[0] - c), sigma * v[1]
+                root = polish(fn, a, b, ga, gb, _taylor_guess(va, c, a, b, ga, gb))
                 if best is None or root < best[0]:
                     best = (root, j)
             elif gb <= 0.0 and ga <= 0.0 and a > t_start:
@@ -141,18 +133,25 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
         return best
 
     while t < t_stop:
-        h = min(max_step, t_stop - t)
+        h = t_stop - t
+        if h > max_step:
+            h = max_step
         m2, m3, m4 = bounds(t, h, vals)
-        clear = min(_clear_step(*gvals(vals, j)[:2], m2) for j in range(len(constraints)))
+        f0, f1, f2 = vals[0], vals[1], vals[2]
+        clear = math.inf
+        for sigma, c in walls:
+            step = _clear_step(sigma * (f0 - c), sigma * f1, m2)
+            if step < clear:
+                clear = step
         if clear >= h:
             t += h
             vals = evaluate(t)
             continue
-        mono = min(h, _monotone_step(vals[1], vals[2], m3))
-        extremum = min(h, abs(vals[2]) / m3 if m3 > 0 else (h if vals[2] != 0 else 0.0))
+        mono = min(h, _monotone_step(f1, f2, m3))
+        extremum = min(h, abs(f2) / m3 if m3 > 0 else (h if f2 != 0 else 0.0))
         tangent = 0.0
         if tangential_start and t == t_start and vals[3] != 0.0:
-            # f' and f'' start at (rounding) zero and f''' keeps its sign: f moves one way.
+            # f' and f'' start at (rounding) zero and the third derivative keeps its sign.
             tangent = min(h, 0.5 * abs(vals[3]) / m4 if m4 > 0 else h)
         best = max(clear, mono, extremum, tangent)
         if best < min_step:
@@ -178,8 +177,8 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
             t, vals = b, vb
             continue
         # f' monotone on [t, b]: split at the extremum, if any.
-        if (vals[1] > 0) != (vb[1] > 0) and vals[1] != 0.0 and vb[1] != 0.0:
-            tm = polish(dfun, t, b, vals[1], vb[1])
+        if (f1 > 0) != (vb[1] > 0) and f1 != 0.0 and vb[1] != 0.0:
+            tm = polish(dfun, t, b, f1, vb[1])
             vm = evaluate(tm)
             hit = crossing_in_monotone(t, tm, vals, vm) or crossing_in_monotone(tm, b, vm, vb)
         else:
@@ -188,3 +187,20 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
             return hit
         t, vals = b, vb
     return None
+
+
+def _taylor_guess(va: Sequence[float], c: float, a: float, b: float, ga: float, gb: float
+                  ) -> float:
+    """A root estimate of ``f = c`` in ``[a, b]`` from the cubic Taylor polynomial at ``a``
+    (a few Newton steps on the polynomial; regula falsi if that leaves the bracket)."""
+    guess = a + (b - a) * ga / (ga - gb)
+    d0, d1, d2, d3 = va[0] - c, va[1], 0.5 * va[2], va[3] / 6.0
+    tau = guess - a
+    for _ in range(4):
+        value = ((d3 * tau + d2) * tau + d1) * tau + d0
+        slope = (3.0 * d3 * tau + 2.0 * d2) * tau + d1
+        if slope == 0.0:
+            break
+        tau -= value / slope
+    x = a + tau
+    return x if a < x < b else guess

@@ -218,9 +218,9 @@ class Homogeneous:
             return a, math.hypot(a, b), a  # (Re λ1, ρ = |λ|, α)
         return a, max(abs(a), abs(b)), -self.c
 
-    def bound(self, order: int, h0: float, h1: float, span: float) -> float:
-        """An upper bound of ``|hom^(order)|`` over ``[0, span]`` for ``hom(0) = h0``,
-        ``hom'(0) = h1``.
+    def bounds(self, h0: float, h1: float, span: float) -> tuple[float, float, float]:
+        """Upper bounds of the 2nd, 3rd and 4th derivatives of ``|hom|`` over ``[0, span]``
+        for ``hom(0) = h0``, ``hom'(0) = h1``.
 
         ``hom = h0 C + (h1 - α h0) S`` with ``C = e^{ατ} cosh δτ`` and ``S = e^{ατ} sinh(δτ)/δ``
         (cos/sin for complex roots); ``|C^(n)| <= ρ^n E`` and, by the mean value theorem in δ,
@@ -231,21 +231,26 @@ class Homogeneous:
         re1, rho, alpha = self._bound_data
         growth = re1 * span
         if growth > 700:
-            return math.inf
+            return math.inf, math.inf, math.inf
         e = math.exp(growth) if growth > 0 else 1.0
-        rho_n = rho ** order
-        best = e * (abs(h0) * rho_n + abs(h1 - alpha * h0) *
-                    ((order * rho ** (order - 1) if order else 0.0) + span * rho_n))
+        a0 = abs(h0) * e
+        a1 = abs(h1 - alpha * h0) * e
+        r2 = rho * rho
+        r3 = r2 * rho
+        b2 = a0 * r2 + a1 * (2.0 * rho + span * r2)
+        b3 = a0 * r3 + a1 * (3.0 * r2 + span * r3)
+        b4 = a0 * r3 * rho + a1 * (4.0 * r3 + span * r3 * rho)
         kind, lam1, lam2, _ = self._exact_case
         if kind == "real":
             gap = lam1 - lam2
             if gap > 1e-6 * rho:
-                a1 = (h1 - lam2 * h0) / gap
-                a2 = (lam1 * h0 - h1) / gap
-                modal = (abs(a1) * abs(lam1) ** order * e +
-                         abs(a2) * abs(lam2) ** order * math.exp(max(0.0, lam2 * span)))
-                best = min(best, modal)
-        return best
+                m1 = abs(h1 - lam2 * h0) / gap * e
+                m2 = abs(lam1 * h0 - h1) / gap * (math.exp(lam2 * span) if lam2 > 0 else 1.0)
+                l1, l2 = abs(lam1), abs(lam2)
+                b2 = min(b2, m1 * l1 * l1 + m2 * l2 * l2)
+                b3 = min(b3, m1 * l1 ** 3 + m2 * l2 ** 3)
+                b4 = min(b4, m1 * l1 ** 4 + m2 * l2 ** 4)
+        return b2, b3, b4
 
     @property
     def growth_rate(self) -> float:

@@ -141,6 +141,13 @@ class CompiledSignal:
         for omega, origin, rows in self._harmonics:
             x = omega * (t - origin)
             cs, sn = cos(x), sin(x)
+            if orders == 3:
+                (r0, i0), (r1, i1), (r2, i2), (r3, i3) = rows[0], rows[1], rows[2], rows[3]
+                out[0] += r0 * cs - i0 * sn
+                out[1] += r1 * cs - i1 * sn
+                out[2] += r2 * cs - i2 * sn
+                out[3] += r3 * cs - i3 * sn
+                continue
             for n in range(orders + 1):
                 re, im = rows[n]
                 out[n] += re * cs - im * sn
@@ -175,6 +182,20 @@ class CompiledSignal:
                 acc = acc * reach + c
             total += growth * acc
         return total
+
+    def bounds(self, t_start: float, t_end: float) -> tuple[float, float, float]:
+        """Bounds of the 2nd, 3rd and 4th derivatives over the interval (constants when
+        stationary)."""
+        if not self._general:
+            cb = self._const_bounds
+            return cb[2], cb[3], cb[4]
+        return (self.bound(2, t_start, t_end), self.bound(3, t_start, t_end),
+                self.bound(4, t_start, t_end))
+
+    @property
+    def max_growth_rate(self) -> float:
+        """The largest positive real part of the rates, 1/s (0 when nothing grows)."""
+        return max([0.0, *(rate.real for rate, _, _, _ in self._general)])
 
     @property
     def is_stationary(self) -> bool:

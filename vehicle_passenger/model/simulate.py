@@ -125,9 +125,10 @@ class Model:
 
     @cached_property
     def max_step(self) -> float:
-        """Step cap of the event search: bounds grow by at most e over a step."""
-        rates = [abs(m.rate.imag) + max(m.rate.real, 0.0) for m in self.particular.modes]
-        rate = max([self.passenger.homogeneous.growth_rate, *rates, 1e-300])
+        """Step cap of the event search: the bounds of a step grow by at most e over it (the
+        road's oscillation does not enter: its derivative bounds hold for any step)."""
+        rate = max(self.passenger.homogeneous.growth_rate,
+                   self._compiled_particular.max_growth_rate, 1e-300)
         return min(0.5 * self.parameters.period, 1.0 / rate)
 
     def flight(self, t0: float, theta0: float, theta_dot0: float) -> Flight:
@@ -147,10 +148,9 @@ class Model:
         hom = p.homogeneous
 
         def bounds(t, h, vals):
-            h0, h1 = vals[4], vals[5]
-            return (particular.bound(2, t, t + h) + hom.bound(2, h0, h1, h),
-                    particular.bound(3, t, t + h) + hom.bound(3, h0, h1, h),
-                    particular.bound(4, t, t + h) + hom.bound(4, h0, h1, h))
+            p2, p3, p4 = particular.bounds(t, t + h)
+            b2, b3, b4 = hom.bounds(vals[4], vals[5], h)
+            return p2 + b2, p3 + b3, p4 + b4
 
         hit = first_crossing(flight.derivatives, bounds,
                              ((-1.0, p.front_wall_angle), (1.0, p.rear_wall_angle)),
@@ -175,11 +175,9 @@ class Model:
         sigma = 1.0 if wall == FRONT_WALL else -1.0
 
         def bounds(t, h, vals):
-            return (forcing.bound(2, t, t + h), forcing.bound(3, t, t + h),
-                    forcing.bound(4, t, t + h))
+            return forcing.bounds(t, t + h)
 
-        rates = [abs(m.rate.imag) + max(m.rate.real, 0.0) for m in self.forcing.modes]
-        step = min(0.5 * self.parameters.period, 1.0 / max([*rates, 1e-300]))
+        step = min(0.5 * self.parameters.period, 1.0 / max(forcing.max_growth_rate, 1e-300))
         hit = first_crossing(lambda t: forcing.values(t, 3), bounds, ((sigma, offset),),
                              t_start, t_stop, step)
         return None if hit is None else hit[0]
