@@ -25,7 +25,7 @@ from functools import cached_property
 import numpy as np
 
 from .parameters import GRAVITY, Parameters, ParameterError
-from .signals import CompiledSignal, Mode, Signal
+from .signals import CompiledSignal, Mode, Signal, derivative_coefficients
 
 FRONT_WALL = 1  #: wall 1, Θ_r1 = arcsin(a1/L) > 0
 REAR_WALL = 2   #: wall 2, Θ_r2 = -arcsin(a2/L) < 0
@@ -106,11 +106,10 @@ class Passenger:
         """F(t) = mgL ψ - mL² ψ̈, N m: the right side of the Θ equation."""
         modes = []
         for m in pitch.modes:
-            f = m
-            d1 = f.derivative()
-            d2 = d1.derivative()
+            d1 = derivative_coefficients(m.rate, m.coefficients)
+            d2 = derivative_coefficients(m.rate, d1)
             coeffs = tuple(self.gravity_stiffness * a - self.inertia * b
-                           for a, b in zip(m.coefficients, d2.coefficients))
+                           for a, b in zip(m.coefficients, d2))
             modes.append(Mode(m.rate, coeffs, m.origin))
         return Signal(tuple(modes))
 

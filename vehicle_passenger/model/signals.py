@@ -21,8 +21,11 @@ import numpy as np
 MAX_ORDER = 4
 
 
-def _poly_derivative(coefficients: Sequence[complex]) -> tuple[complex, ...]:
-    return tuple(j * c for j, c in enumerate(coefficients))[1:] or (0j,)
+def derivative_coefficients(rate: complex, coefficients: Sequence[complex]) -> list[complex]:
+    """Coefficients of d/dt [e^{sτ} P(τ)] = e^{sτ} (s P + P')."""
+    n = len(coefficients)
+    return [rate * coefficients[j] + ((j + 1) * coefficients[j + 1] if j + 1 < n else 0.0)
+            for j in range(n)]
 
 
 @dataclass(frozen=True)
@@ -41,10 +44,8 @@ class Mode:
 
     def derivative(self) -> "Mode":
         """d/dt: ``exp(sτ)(sP + P')``."""
-        s = self.rate
-        c = list(self.coefficients)
-        dc = list(_poly_derivative(c)) + [0j] * (len(c) - 1)
-        return Mode(s, tuple(s * a + b for a, b in zip(c, dc)), self.origin)
+        return Mode(self.rate, tuple(derivative_coefficients(self.rate, self.coefficients)),
+                    self.origin)
 
     @property
     def degree(self) -> int:
@@ -120,14 +121,17 @@ class CompiledSignal:
                     const_bounds[n] += abs(cn)
                 harmonics.append((s.imag, mode.origin, rows))
                 continue
-            polys, m = [], mode
-            for _ in range(MAX_ORDER + 1):
-                polys.append(tuple(m.coefficients[::-1]))  # Horner order
-                m = m.derivative()
+            coeffs = list(mode.coefficients)
             if s.imag == 0:
                 # With a real rate, Re[e^{στ} P(τ)] = e^{στ} Re P(τ).
-                polys = [tuple(c.real for c in poly) for poly in polys]
-            general.append((s, mode.origin, polys, [tuple(abs(c) for c in poly) for poly in polys]))
+                s = s.real
+                coeffs = [c.real for c in coeffs]
+            polys = []
+            for _ in range(MAX_ORDER + 1):
+                polys.append(tuple(coeffs[::-1]))  # Horner order
+                coeffs = derivative_coefficients(s, coeffs)
+            general.append((complex(s), mode.origin, polys,
+                            [tuple(abs(c) for c in poly) for poly in polys]))
         self._constant = constant
         self._harmonics = harmonics
         self._general = general

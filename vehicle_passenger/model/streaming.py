@@ -153,9 +153,45 @@ class StreamingPassenger:
     def contact(self) -> int:
         return self._state.contact
 
+    def _clear_flight(self, t: float, psi: float, psi_dot: float) -> bool:
+        """The common case, without building a :class:`Model`: in flight, and the quadratic
+        bound of :mod:`.events` certifies that no wall is reached before ``t``.  Then the state
+        at ``t`` is set and True returned; otherwise nothing changes."""
+        s, p = self._state, self._passenger
+        k = p.net_stiffness
+        if s.contact or s.tangential or self._pending is not None or k == 0.0:
+            return False
+        h = t - s.t
+        a0, a1 = self._psi
+        slope = (psi - a0) / h
+        a2 = (3.0 * slope - 2.0 * a1 - psi_dot) / h
+        a3 = (a1 + psi_dot - 2.0 * slope) / (h * h)
+        # F = mgL ψ - mL² ψ̈ as a cubic in τ = t' - s.t; Θ_p solves mL² q'' + C3 q' + k q = F
+        # (the s = 0 case of Passenger._particular_mode).
+        mgl, ml2, c3 = p.gravity_stiffness, p.inertia, p.seat_damping
+        f0, f1 = mgl * a0 - 2.0 * ml2 * a2, mgl * a1 - 6.0 * ml2 * a3
+        f2, f3 = mgl * a2, mgl * a3
+        q3 = f3 / k
+        q2 = (f2 - 3.0 * c3 * q3) / k
+        q1 = (f1 - 2.0 * c3 * q2 - 6.0 * ml2 * q3) / k
+        q0 = (f0 - c3 * q1 - 2.0 * ml2 * q2) / k
+        h0, h1 = s.theta - q0, s.theta_dot - q1
+        b2 = p.homogeneous.bounds(h0, h1, h)[0] + 2.0 * abs(q2) + 6.0 * abs(q3) * h
+        for sigma, wall in ((-1.0, p.front_wall_angle), (1.0, p.rear_wall_angle)):
+            if sigma * (s.theta - wall) + sigma * s.theta_dot * h - 0.5 * b2 * h * h <= 0.0:
+                return False
+        phi0, dphi0, phi1, dphi1 = p.homogeneous.fundamental(h)
+        s.theta = ((q3 * h + q2) * h + q1) * h + q0 + h0 * phi0 + h1 * phi1
+        s.theta_dot = (3.0 * q3 * h + 2.0 * q2) * h + q1 + h0 * dphi0 + h1 * dphi1
+        s.t = float(t)
+        self._psi = (float(psi), float(psi_dot))
+        return True
+
     def step(self, t: float, psi: float, psi_dot: float) -> list[Impact]:
         """Advance to the chassis sample at ``t``; returns the impacts in ``(previous t, t]``."""
         _check_sample(self._state.t, t, (psi, psi_dot))
+        if self._clear_flight(t, psi, psi_dot):
+            return []
         pitch = hermite_pitch(self._state.t, *self._psi, t, psi, psi_dot)
         model = Model(self._params, self._passenger, pitch)
         state = MotionState(self._state.t, self._state.theta, self._state.theta_dot,
