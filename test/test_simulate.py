@@ -51,7 +51,7 @@ def test_chatter_ends_in_contact_and_a_long_small_amplitude_run_terminates():
     theta, theta_dot = result.final_state()
     assert (theta, theta_dot) == (wall_angle, 0.0)
     speeds = [abs(i.velocity_before) for i in result.impacts]
-    assert speeds[-1] < 1e-6 < speeds[0]  # a decaying geometric series of impacts
+    assert speeds[-1] < 1e-5 < 1.0 < speeds[0]  # a decaying geometric series of impacts
 
 
 def test_plastic_impacts_stick_at_once():

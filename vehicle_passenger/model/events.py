@@ -128,7 +128,8 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
                 root = polish(fn, a, b, ga, gb, _taylor_guess(va, c, a, b, ga, gb))
                 if best is None or root < best[0]:
                     best = (root, j)
-            elif gb <= 0.0 and ga <= 0.0 and a > t_start:
+            elif gb < 0.0 and ga <= 0.0 and sigma * va[1] <= 0.0:
+                # Starting on the constraint (or at rounding distance) and moving into it.
                 best = (a, j) if best is None or a < best[0] else best
         return best
 
@@ -150,9 +151,12 @@ def first_crossing(evaluate: Evaluate, bounds: Bounds, constraints: Sequence[tup
         mono = min(h, _monotone_step(f1, f2, m3))
         extremum = min(h, abs(f2) / m3 if m3 > 0 else (h if f2 != 0 else 0.0))
         tangent = 0.0
-        if tangential_start and t == t_start and vals[3] != 0.0:
-            # f' and f'' start at (rounding) zero and the third derivative keeps its sign.
-            tangent = min(h, 0.5 * abs(vals[3]) / m4 if m4 > 0 else h)
+        f3 = vals[3]
+        if (tangential_start and t == t_start and f3 != 0.0 and f1 * f3 >= 0.0
+                and f2 * f3 >= -1e-12 * f3 * f3 * h):
+            # f' and f'' start at zero (up to rounding) or already move the way the third
+            # derivative does, and it keeps its sign: f is monotone over the step.
+            tangent = min(h, 0.5 * abs(f3) / m4 if m4 > 0 else h)
         best = max(clear, mono, extremum, tangent)
         if best < min_step:
             # Degenerate: f' = f'' = 0 at a point on a wall.  Step over it, checking the end.

@@ -27,6 +27,13 @@ import numpy as np
 from .parameters import GRAVITY, Parameters, ParameterError
 from .signals import CompiledSignal, Mode, Signal, derivative_coefficients
 
+#: Relative size of p(s) = mL² s² + C3 s + k (and of p'(s)) below which a forcing term counts
+#: as resonant with the passenger (see Passenger._particular_mode).
+RESONANCE_TOLERANCE = 1e-9
+#: The same for p'(s) (a forcing rate at a double root, e.g. K3 = mgL with C3 -> 0): below it
+#: the slow root's decay e^{-C3 t / mL²} is neglected (relative error C3 t / 3mL²).
+DOUBLE_RESONANCE_TOLERANCE = 1e-6
+
 FRONT_WALL = 1  #: wall 1, Θ_r1 = arcsin(a1/L) > 0
 REAR_WALL = 2   #: wall 2, Θ_r2 = -arcsin(a2/L) < 0
 WALL_NAMES = {FRONT_WALL: "front_wall", REAR_WALL: "rear_wall"}
@@ -124,15 +131,18 @@ class Passenger:
         a2, a1, a0 = self.inertia, self.seat_damping, self.net_stiffness
         ps = a2 * s * s + a1 * s + a0
         dps = 2 * a2 * s + a1
+        # Near-resonant terms (|p(s)| tiny) would make Θ_p huge and the flight a difference of
+        # large numbers; they are treated as resonant, which changes the motion by about
+        # RESONANCE_TOLERANCE relative per unit of (t/s)² instead of losing all digits.
         scale = a2 * abs(s) ** 2 + a1 * abs(s) + abs(self.seat_stiffness) + self.gravity_stiffness
         p = list(mode.coefficients)
         d = len(p) - 1
-        if abs(ps) > 1e-13 * scale:
+        if abs(ps) > RESONANCE_TOLERANCE * scale:
             q = [0j] * (d + 3)
             for j in range(d, -1, -1):
                 q[j] = (p[j] - dps * (j + 1) * q[j + 1] - a2 * (j + 2) * (j + 1) * q[j + 2]) / ps
             return Mode(s, tuple(q[:d + 1]), mode.origin)
-        if abs(dps) > 1e-13 * (2 * a2 * abs(s) + a1 + a2):
+        if abs(dps) > DOUBLE_RESONANCE_TOLERANCE * (2 * a2 * abs(s) + a1 + a2):
             # p'(s) R + mL² R' = P with R = Q'; Q = ∫R.
             r = [0j] * (d + 2)
             for j in range(d, -1, -1):

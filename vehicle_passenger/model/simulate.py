@@ -66,6 +66,9 @@ class SimulationOptions:
     #: Impacts on one wall closer than this (s) count as chatter (the geometric series of Zeno
     #: impacts, e.g. with μ = 1 where speeds do not decay); the passenger then rests on the wall.
     chatter_interval: float = 1e-9
+    #: A rebound that would rise less than this (rad) against the pressing acceleration is
+    #: below what double precision resolves next to a wall: it counts as chatter too.
+    resolution: float = 1e-12
     #: Stop with :class:`SimulationLimitError` after this many impacts (None: no limit).
     max_impacts: int | None = None
 
@@ -166,6 +169,36 @@ class Model:
         force = self._compiled_forcing.values(t, 0)[0] - p.net_stiffness * p.wall_angle(wall)
         return force if wall == FRONT_WALL else -force
 
+    def _pressing_and_rate(self, wall: int, t: float) -> tuple[float, float]:
+        p = self.passenger
+        force, rate = self._compiled_forcing.values(t, 1)
+        pressing = force - p.net_stiffness * p.wall_angle(wall)
+        return (pressing, rate) if wall == FRONT_WALL else (-pressing, -rate)
+
+    def rebound_height(self, wall: int, t: float, velocity: float) -> float:
+        """How far (rad) a passenger leaving ``wall`` at ``velocity`` would rise against the
+        present pressing acceleration: v² / 2a (inf when nothing presses it back)."""
+        pressing = self._pressing_and_rate(wall, t)[0]
+        if pressing <= 0.0:
+            return math.inf
+        return velocity * velocity * self.passenger.inertia / (2.0 * pressing)
+
+    def presses(self, wall: int, t: float) -> bool:
+        """Whether a passenger at rest on ``wall`` at ``t`` stays on it.
+
+        Pressed in, or about to be: when the pressing moment is negative but growing so fast
+        that the passenger would come back before moving a resolvable distance (below 1e-12
+        rad, e.g. released at the very instant the moment changes sign), it stays.
+        """
+        pressing, rate = self._pressing_and_rate(wall, t)
+        if pressing > 0.0:
+            return True
+        if rate <= 0.0:
+            return False
+        tau = -pressing / rate  # until the moment turns positive
+        excursion = -pressing / self.passenger.inertia * tau * tau / 6.0
+        return excursion < 1e-12
+
     def contact_end(self, wall: int, t_start: float, t_stop: float) -> float | None:
         """First time in ``(t_start, t_stop]`` at which a passenger resting on ``wall`` is no
         longer pressed into it (None: rests until ``t_stop``)."""
@@ -178,6 +211,14 @@ class Model:
             return forcing.bounds(t, t + h)
 
         step = min(0.5 * self.parameters.period, 1.0 / max(forcing.max_growth_rate, 1e-300))
+        pressing, rate = self._pressing_and_rate(wall, t_start)
+        if pressing <= 0.0:
+            # Entered while the moment was about to turn positive (see presses()): search
+            # from the instant it does.
+            t_positive = t_start + 2.0 * (-pressing / rate if rate > 0 else 0.0) + 1e-15
+            if t_positive >= t_stop or self._pressing_and_rate(wall, t_positive)[0] <= 0.0:
+                return min(t_positive, t_stop)
+            t_start = t_positive
         hit = first_crossing(lambda t: forcing.values(t, 3), bounds, ((sigma, offset),),
                              t_start, t_stop, step)
         return None if hit is None else hit[0]
@@ -281,7 +322,7 @@ def start_state(model: Model, t0: float, theta0: float, theta_dot0: float
         return state, (state.t, wall)
     if theta_dot0 == 0.0:
         state.tangential = True
-        if model.pressing(wall, state.t) > 0:
+        if model.presses(wall, state.t):
             return state, (state.t, wall)  # a zero-speed impact: becomes a contact
     return state, None
 
@@ -295,6 +336,7 @@ def advance(model: Model, state: MotionState, t_end: float, options: SimulationO
     it once over the whole span, :class:`.streaming.StreamingPassenger` once per sample.
     """
     p = model.passenger
+    stalled = 0  # events in a row without time passing
     while state.t < t_end or pending is not None:
         if state.contact and pending is None:
             wall = state.contact
@@ -330,10 +372,13 @@ def advance(model: Model, state: MotionState, t_end: float, options: SimulationO
             if progress is not None:
                 progress(t_hit)
         chatter = (abs(after) < options.sticking_velocity or
-                   t_hit - state.last_impact[wall] < options.chatter_interval)
+                   t_hit - state.last_impact[wall] < options.chatter_interval or
+                   model.rebound_height(wall, t_hit, after) < options.resolution)
+        stalled = stalled + 1 if t_hit == state.t else 0
         state.last_impact[wall] = t_hit
         state.t, state.theta, state.theta_dot = t_hit, p.wall_angle(wall), after
-        if chatter and model.pressing(wall, t_hit) > 0:
+        if chatter and (model.presses(wall, t_hit) or stalled > 3):
+            # (A zero-speed touch repeating at one instant is a contact that rounding hides.)
             state.contact, state.theta_dot = wall, 0.0
         elif chatter and after == 0.0:
             state.tangential = True
