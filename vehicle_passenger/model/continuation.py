@@ -1,0 +1,540 @@
+"""Pseudo-arclength continuation of periodic impact orbits in one parameter, with detection and
+location of their bifurcations (Sec. 3 after Eq. 35; Figs. 2-5).
+
+A branch is a curve of solutions ``y = (x, λ/s)`` of the multiple-shooting equations of
+:mod:`.sequences` (the paper's Eq. 32 for the period-1 orbit) where ``λ`` is any one parameter
+(``amplitude``, ``seat_damping``, ``speed``, …) and ``s`` the width of the requested range (so
+that the arclength weighs the parameter like the state).  Predictor: the unit tangent; corrector:
+Newton on the equations plus the hyperplane orthogonal to the tangent (Keller's
+pseudo-arclength), so folds are passed and stable and unstable parts are traced alike.
+``∂R/∂x`` is analytic, ``∂R/∂λ`` a central difference.
+
+Along the branch the Jacobian DP of the Poincaré map (2×2, trace τ, determinant δ) gives four
+test functions, whose sign changes are located by regula falsi (Illinois) in the arclength to
+~1e-12:
+
+=================  ============================  =====================================
+type               test function                 defining condition at the zero
+=================  ============================  =====================================
+saddle_node        (1-λ1)(1-λ2) = 1 - τ + δ      an eigenvalue λ = +1 (paper: saddle-node)
+period_doubling    (1+λ1)(1+λ2) = 1 + τ + δ      an eigenvalue λ = -1
+neimark_sacker     δ - 1 (complex pair only)     |λ1| = |λ2| = 1
+node_focus         τ²/4 - δ                      discriminant of DP = 0 (paper's A_cr2…)
+=================  ============================  =====================================
+
+A branch ends at a grazing (a flight touches a wall, or reaches a wall before the orbit's
+impact, or an impact velocity goes to zero: the impact sequence changes there), located by
+bisection on :func:`.sequences.orbit_defect`, at the end of the range, or if the corrector
+fails.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .parameters import ParameterError, Parameters
+from .sequences import (PERIOD1, ImpactSequence, PeriodicOrbit, make_orbit, newton_sequence,
+                        orbit_defect, sequence_map_jacobian, sequence_residual)
+from .simulate import Model
+
+BIFURCATION_TYPES = ("saddle_node", "period_doubling", "neimark_sacker", "node_focus",
+                     "grazing")
+
+
+@dataclass(frozen=True)
+class BranchPoint:
+    """One solution on a branch: the parameter value and the orbit there."""
+
+    value: float
+    orbit: PeriodicOrbit
+
+    def as_dict(self) -> dict:
+        return {"value": self.value, "t_i": self.orbit.t_i, "phase_i": self.orbit.phase_i,
+                "velocity_i": self.orbit.velocity_i,
+                "eigenvalues": [[lam.real, lam.imag] for lam in self.orbit.eigenvalues],
+                "classification": self.orbit.classification}
+
+
+@dataclass(frozen=True)
+class Bifurcation:
+    """A located bifurcation: ``type`` (one of :data:`BIFURCATION_TYPES`), the parameter value,
+    the orbit there and ``detail`` (``defect``: the residual of the defining condition, e.g.
+    min |λ + 1| at a period doubling; the kind of grazing; the classifications either side)."""
+
+    type: str
+    value: float
+    orbit: PeriodicOrbit | None
+    detail: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        out = {"type": self.type, "value": self.value, **self.detail}
+        if self.orbit is not None:
+            out.update({"t_i": self.orbit.t_i, "velocity_i": self.orbit.velocity_i,
+                        "eigenvalues": [[lam.real, lam.imag] for lam in self.orbit.eigenvalues],
+                        "sequence": list(self.orbit.sequence.walls),
+                        "periods": self.orbit.sequence.periods})
+        return out
+
+
+@dataclass(frozen=True)
+class Branch:
+    """A traced branch, points in arclength order; ``ends`` says why it stops at its first and
+    at its last point ("range", "grazing", "corrector_failed", "max_points", "closed")."""
+
+    parameter: str
+    sequence: ImpactSequence
+    points: tuple[BranchPoint, ...]
+    bifurcations: tuple[Bifurcation, ...]
+    ends: tuple[str, str]
+
+    @property
+    def values(self) -> np.ndarray:
+        return np.array([pt.value for pt in self.points])
+
+    def as_dict(self) -> dict:
+        return {"sequence": list(self.sequence.walls), "periods": self.sequence.periods,
+                "ends": list(self.ends), "points": [pt.as_dict() for pt in self.points],
+                "bifurcations": [b.as_dict() for b in self.bifurcations]}
+
+
+@dataclass(frozen=True)
+class ContinuationOptions:
+    """Step control of :func:`continue_branch`.
+
+    ``max_step``: largest change of the parameter between two points; ``max_state_step``:
+    largest arclength step (scaled units: s, rad/s and parameter/range); ``min_step``: give up
+    below this arclength step.
+    """
+
+    max_step: float
+    max_state_step: float = 0.1
+    min_step: float = 1e-9
+    max_points: int = 20000
+    tolerance: float = 1e-11
+
+
+def test_functions(jacobian) -> np.ndarray:
+    """(1-τ+δ, 1+τ+δ, δ-1, τ²/4-δ) of a 2×2 DP (see the module table)."""
+    (a, b), (c, d) = jacobian
+    tr, det = a + d, a * d - b * c
+    return np.array([1.0 - tr + det, 1.0 + tr + det, det - 1.0, 0.25 * tr * tr - det])
+
+
+_TEST_TYPES = ("saddle_node", "period_doubling", "neimark_sacker", "node_focus")
+
+
+def defining_defect(kind: str, eigenvalues: Sequence[complex]) -> float:
+    """How far ``eigenvalues`` are from the defining condition of a bifurcation ``kind``."""
+    if kind == "saddle_node":
+        return min(abs(lam - 1.0) for lam in eigenvalues)
+    if kind == "period_doubling":
+        return min(abs(lam + 1.0) for lam in eigenvalues)
+    if kind == "neimark_sacker":
+        return max(abs(abs(lam) - 1.0) for lam in eigenvalues)
+    if kind == "node_focus":
+        return abs(0.25 * (eigenvalues[0] - eigenvalues[1]) ** 2)  # |τ²/4 - δ|
+    return math.nan
+
+
+class ContinuationProblem:
+    """The multiple-shooting equations of ``sequence`` with ``parameter`` free.
+
+    Coordinates ``y = (x, value / scale)``.  Models are cached for the last few values.
+    """
+
+    def __init__(self, params: Parameters, parameter: str, sequence: ImpactSequence = PERIOD1,
+                 scale: float = 1.0):
+        if parameter not in params.as_dict():
+            params.replace(**{parameter: 0.0})  # raises ParameterError naming it
+        self.params = params
+        self.parameter = parameter
+        self.sequence = sequence
+        self.scale = float(scale)
+        self._models: dict[float, Model] = {}
+
+    def model(self, value: float) -> Model:
+        value = float(value)
+        model = self._models.get(value)
+        if model is None:
+            model = Model.from_parameters(self.params.replace(**{self.parameter: value}))
+            if len(self._models) > 16:
+                self._models.pop(next(iter(self._models)))
+            self._models[value] = model
+        return model
+
+    def value(self, y: np.ndarray) -> float:
+        return float(y[-1] * self.scale)
+
+    def residual(self, y: np.ndarray) -> np.ndarray:
+        return sequence_residual(self.model(self.value(y)), self.sequence, y[:-1])[0]
+
+    def jacobian(self, y: np.ndarray, column: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """``R(y)`` and ``[∂R/∂x, ∂R/∂(value/scale)]``; the last column is a forward difference
+        unless ``column`` (a previous one, for chord iterations) is given."""
+        value = self.value(y)
+        res, jac_x = sequence_residual(self.model(value), self.sequence, y[:-1])
+        if column is None:
+            h = 1e-7 * max(1.0, abs(value), abs(self.scale))
+            plus = sequence_residual(self.model(value + h), self.sequence, y[:-1])[0]
+            column = (plus - res) / h * self.scale
+        return res, np.column_stack([jac_x, column])
+
+    def orbit(self, y: np.ndarray) -> PeriodicOrbit:
+        return make_orbit(self.model(self.value(y)), self.sequence, y[:-1])
+
+    def defect(self, y: np.ndarray) -> dict | None:
+        return orbit_defect(self.model(self.value(y)), self.sequence, y[:-1])
+
+    def tests(self, y: np.ndarray) -> np.ndarray:
+        return test_functions(sequence_map_jacobian(self.model(self.value(y)), self.sequence,
+                                                    y[:-1]))
+
+
+def _tangent(jac: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+    if previous is None:
+        t = np.linalg.svd(jac)[2][-1]
+    else:
+        rhs = np.zeros(jac.shape[1])
+        rhs[-1] = 1.0
+        t = np.linalg.solve(np.vstack([jac, previous]), rhs)
+    return t / np.linalg.norm(t)
+
+
+def _correct(problem: ContinuationProblem, y_guess: np.ndarray, normal: np.ndarray,
+             offset: float, tolerance: float, column: np.ndarray | None = None,
+             max_iter: int = 12):
+    """Newton on ``R(y) = 0, normal·y = offset``; ``(y, iterations)`` or None.
+
+    ``column``: ∂R/∂(value/scale) from a nearby point, reused in every iteration (a chord in
+    that column only: it costs one model fewer per iteration and converges as fast, since the
+    column changes little over a step)."""
+    y = y_guess.copy()
+    if column is None:
+        column = problem.jacobian(y)[1][:, -1]
+    for it in range(1, max_iter + 1):
+        try:
+            res, jac = problem.jacobian(y, column)
+        except ParameterError:
+            return None
+        if not np.all(np.isfinite(res)) or not np.all(np.isfinite(jac)):
+            return None
+        g = np.append(res, normal @ y - offset)
+        try:
+            dy = np.linalg.solve(np.vstack([jac, normal]), -g)
+        except np.linalg.LinAlgError:
+            return None
+        y = y + dy
+        if np.max(np.abs(dy)) < 1e-10 or (np.max(np.abs(res)) < tolerance and
+                                         np.max(np.abs(dy)) < 1e-8):
+            try:
+                res = problem.residual(y)
+            except ParameterError:
+                return None
+            if np.max(np.abs(res)) < tolerance * 10:
+                return y, it
+    return None
+
+
+def _illinois(fun: Callable[[float], float], a: float, fa: float, b: float, fb: float,
+              xtol: float = 1e-13, max_iter: int = 80) -> float:
+    """Root of ``fun`` in [a, b] (fa, fb of opposite signs) by the Illinois regula falsi."""
+    side = 0
+    for _ in range(max_iter):
+        if abs(b - a) < xtol:
+            break
+        c = b - fb * (b - a) / (fb - fa)
+        if not (min(a, b) < c < max(a, b)):
+            c = 0.5 * (a + b)
+        fc = fun(c)
+        if fc == 0.0:
+            return c
+        if (fc > 0) == (fb > 0):
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = b, fb
+            b, fb = c, fc
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    return b if abs(fb) <= abs(fa) else a
+
+
+@dataclass
+class _Tracer:
+    problem: ContinuationProblem
+    lo: float
+    hi: float
+    options: ContinuationOptions
+    ys: list = field(default_factory=list)
+    orbits: list = field(default_factory=list)
+    bifurcations: list = field(default_factory=list)
+
+    def point_on(self, y_a, t_a, column, s, y_b, s_b):
+        """The corrector solution on the hyperplane ``t_a·(y - y_a) = s`` (start: the chord
+        from ``y_a`` to ``y_b`` at ``s_b``)."""
+        guess = y_a + (y_b - y_a) * (s / s_b)
+        found = _correct(self.problem, guess, t_a, t_a @ y_a + s, self.options.tolerance, column)
+        return None if found is None else found[0]
+
+    def locate_test(self, index, y_a, t_a, column, f_a, y_b, s_b, f_b):
+        cache: dict[float, np.ndarray] = {0.0: y_a, s_b: y_b}
+
+        def fun(s):
+            y = self.point_on(y_a, t_a, column, s, y_b, s_b)
+            if y is None:
+                raise _LocateFailed
+            cache[s] = y
+            return float(self.problem.tests(y)[index])
+
+        try:
+            s_star = _illinois(fun, 0.0, f_a[index], s_b, f_b[index])
+        except _LocateFailed:
+            return None
+        return cache.get(s_star, y_b)
+
+    def locate_grazing(self, y_a, t_a, column, y_b, s_b, defect_b):
+        good, bad, y_good, detail = 0.0, s_b, y_a, defect_b
+        for _ in range(60):
+            if bad - good < 1e-13:
+                break
+            mid = 0.5 * (good + bad)
+            y = self.point_on(y_a, t_a, column, mid, y_b, s_b)
+            if y is None:
+                bad = mid
+                continue
+            defect = self.problem.defect(y)
+            if defect is None:
+                good, y_good = mid, y
+            else:
+                bad, detail = mid, defect
+        return y_good, detail
+
+    def record_crossings(self, y_a, t_a, column, f_a, y_b, s_b, f_b):
+        found = []
+        for index, kind in enumerate(_TEST_TYPES):
+            if not (f_a[index] * f_b[index] < 0.0):
+                continue
+            y = self.locate_test(index, y_a, t_a, column, f_a, y_b, s_b, f_b)
+            if y is None:
+                continue
+            orbit = self.problem.orbit(y)
+            if kind == "neimark_sacker" and self.problem.tests(y)[3] >= 0.0:
+                continue  # det = 1 with real eigenvalues (neutral saddle): no bifurcation
+            detail = {"defect": defining_defect(kind, orbit.eigenvalues)}
+            if kind == "node_focus":
+                detail.update({"from": "focus" if f_a[3] < 0 else "node",
+                               "to": "focus" if f_b[3] < 0 else "node"})
+            found.append((t_a @ (y - y_a), Bifurcation(kind, self.problem.value(y), orbit,
+                                                       detail)))
+        found.sort(key=lambda item: item[0])
+        self.bifurcations.extend(b for _, b in found)
+
+    def accept(self, y):
+        self.ys.append(y)
+        self.orbits.append(self.problem.orbit(y))
+
+    def run(self, y0: np.ndarray, t0: np.ndarray) -> str:
+        """Trace from ``y0`` along ``t0``; returns why it stopped."""
+        problem, opt = self.problem, self.options
+        scale = problem.scale
+        y, t = y0, t0
+        column = problem.jacobian(y)[1][:, -1]
+        f = problem.tests(y)
+        self.accept(y)
+        ds = min(opt.max_state_step, opt.max_step / scale) * 0.25
+        while len(self.ys) < opt.max_points:
+            ds_cap = opt.max_state_step
+            if abs(t[-1]) > 0:
+                ds_cap = min(ds_cap, opt.max_step / (scale * abs(t[-1])))
+            ds = min(ds, ds_cap)
+            found = _correct(problem, y + ds * t, t, t @ y + ds, opt.tolerance, column)
+            if found is not None:
+                y_new, iterations = found
+                if np.linalg.norm(y_new - (y + ds * t)) > 0.5 * ds + 1e-9:
+                    found = None  # the corrector wandered off: risk of branch jumping
+            if found is None:
+                ds *= 0.5
+                if ds < opt.min_step:
+                    return "corrector_failed"
+                continue
+            defect = problem.defect(y_new)
+            if defect is not None:
+                y_g, detail = self.locate_grazing(y, t, column, y_new, ds, defect)
+                if y_g is not y:
+                    self.record_crossings(y, t, column, f, y_g, t @ (y_g - y), problem.tests(y_g))
+                    self.accept(y_g)
+                self.bifurcations.append(Bifurcation("grazing", problem.value(y_g),
+                                                     self.orbits[-1],
+                                                     _grazing_detail(detail, self.orbits[-1])))
+                return "grazing"
+            value = problem.value(y_new)
+            if not (self.lo <= value <= self.hi):
+                edge = self.hi if value > self.hi else self.lo
+
+                def edge_gap(s):
+                    y_s = self.point_on(y, t, column, s, y_new, ds)
+                    if y_s is None:
+                        raise _LocateFailed
+                    return problem.value(y_s) - edge
+
+                try:
+                    s_edge = _illinois(edge_gap, 0.0, problem.value(y) - edge, ds, value - edge,
+                                       xtol=1e-14)
+                except _LocateFailed:
+                    return "range"
+                y_edge = self.point_on(y, t, column, s_edge, y_new, ds)
+                if y_edge is not None and problem.defect(y_edge) is None:
+                    self.record_crossings(y, t, column, f, y_edge, s_edge, problem.tests(y_edge))
+                    self.accept(y_edge)
+                return "range"
+            f_new = problem.tests(y_new)
+            self.record_crossings(y, t, column, f, y_new, ds, f_new)
+            jac = problem.jacobian(y_new)[1]
+            column = jac[:, -1]
+            t = _tangent(jac, t)
+            y, f = y_new, f_new
+            self.accept(y)
+            ds = ds * (1.5 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6)
+        return "max_points"
+
+
+def _grazing_detail(defect: dict, orbit: PeriodicOrbit) -> dict:
+    """Name the grazing: ``interior`` (a flight touches or crosses a wall before its impact),
+    ``impact`` (the impact itself becomes tangential: the velocity before it goes to zero, so the
+    first crossing found and the solved impact differ only by the root's conditioning) or
+    ``zero_velocity`` (a velocity after impact goes to zero)."""
+    detail = dict(defect)
+    if detail["kind"] == "grazing":
+        k = (detail["flight"] + 1) % orbit.sequence.impacts
+        speed = abs(orbit.velocities_before[k])
+        detail["velocity_before"] = orbit.velocities_before[k]
+        detail["kind"] = "impact" if speed < 1e-4 else "interior"
+    return detail
+
+
+class _LocateFailed(Exception):
+    pass
+
+
+def _initial_tangent(problem: ContinuationProblem, y: np.ndarray, direction: int) -> np.ndarray:
+    _, jac = problem.jacobian(y)
+    t = _tangent(jac, None)
+    if t[-1] * direction < 0:
+        t = -t
+    return t
+
+
+def _reversed(b: Bifurcation) -> Bifurcation:
+    if "from" not in b.detail:
+        return b
+    detail = dict(b.detail)
+    detail["from"], detail["to"] = b.detail["to"], b.detail["from"]
+    return Bifurcation(b.type, b.value, b.orbit, detail)
+
+
+def continue_branch(params: Parameters, parameter: str, orbit: PeriodicOrbit, start: float,
+                    stop: float, *, max_step: float | None = None, direction: int = 0,
+                    options: ContinuationOptions | None = None) -> Branch:
+    """Trace the branch through ``orbit`` (a solution at the value ``params.<parameter>``) over
+    the range between ``start`` and ``stop``.
+
+    ``direction`` +1 / -1: only towards increasing / decreasing parameter (initially); 0: both
+    ways, joined into one branch in arclength order.  ``max_step`` defaults to 1/200 of the
+    range.
+    """
+    lo, hi = sorted((float(start), float(stop)))
+    span = hi - lo
+    if not span > 0:
+        raise ParameterError([("stop", "must differ from start")])
+    options = options or ContinuationOptions(max_step=max_step or span / 200.0)
+    problem = ContinuationProblem(params, parameter, orbit.sequence, scale=span)
+    value0 = float(getattr(params, parameter))
+    y0 = np.append(orbit.unknowns, value0 / span)
+    halves = []
+    directions = (direction,) if direction else (-1, 1)
+    for d in directions:
+        tracer = _Tracer(problem, lo, hi, options)
+        end = tracer.run(y0, _initial_tangent(problem, y0, d))
+        halves.append((tracer, end))
+    if len(halves) == 1:
+        tracer, end = halves[0]
+        ys, orbits, bifs, ends = tracer.ys, tracer.orbits, tracer.bifurcations, ("start", end)
+    else:
+        (back, end_back), (fwd, end_fwd) = halves
+        ys = back.ys[::-1] + fwd.ys[1:]
+        orbits = back.orbits[::-1] + fwd.orbits[1:]
+        bifs = [_reversed(b) for b in back.bifurcations[::-1]] + fwd.bifurcations
+        ends = (end_back, end_fwd)
+    points = tuple(BranchPoint(problem.value(y), o) for y, o in zip(ys, orbits))
+    return Branch(parameter, orbit.sequence, points, tuple(bifs), ends)
+
+
+def continue_from(params: Parameters, parameter: str, y0: np.ndarray, tangent: np.ndarray,
+                  sequence: ImpactSequence, start: float, stop: float,
+                  options: ContinuationOptions | None = None) -> tuple[list, list, str]:
+    """Low-level: trace from ``y0 = (x, value/range)`` along ``tangent``; returns the
+    solutions, bifurcations and why it stopped."""
+    lo, hi = sorted((float(start), float(stop)))
+    options = options or ContinuationOptions(max_step=(hi - lo) / 200.0)
+    problem = ContinuationProblem(params, parameter, sequence, scale=hi - lo)
+    tracer = _Tracer(problem, lo, hi, options)
+    end = tracer.run(y0, tangent)
+    return tracer.ys, tracer.bifurcations, end
+
+
+def switch_period_doubling(params: Parameters, parameter: str, bifurcation: Bifurcation,
+                           start: float, stop: float, *, max_step: float | None = None,
+                           step: float = 2e-3) -> Branch | None:
+    """Branch switching at a period doubling onto the doubled orbit.
+
+    At the period-doubling point the period-1 orbit, run twice, solves the equations of the
+    doubled sequence, whose Jacobian ``∂R/∂x`` there has a one-dimensional kernel ``k`` (the
+    flip eigenvector, with opposite signs on the two halves).  The doubled branch crosses the
+    doubled period-1 branch there with tangent ``(k, 0)`` (a pitchfork of the doubled
+    equations); one pseudo-arclength step along ``(k, 0)`` lands on it, and the branch is traced
+    from there away from the bifurcation.  None if the step falls back on the period-1 orbit.
+    """
+    if bifurcation.type != "period_doubling" or bifurcation.orbit is None:
+        raise ParameterError([("bifurcation", "must be a located period doubling")])
+    lo, hi = sorted((float(start), float(stop)))
+    span = hi - lo
+    orbit = bifurcation.orbit
+    seq2 = orbit.sequence.doubled()
+    x1 = orbit.unknowns
+    x2 = np.concatenate([x1, x1])
+    shift = orbit.sequence.periods * 2.0 * math.pi / orbit.omega
+    x2[len(x1)::2] += shift
+    problem = ContinuationProblem(params, parameter, seq2, scale=span)
+    y_pd = np.append(x2, bifurcation.value / span)
+    _, jac = problem.jacobian(y_pd)
+    kernel = np.linalg.svd(jac[:, :-1])[2][-1]
+    t_switch = np.append(kernel, 0.0)
+    options = ContinuationOptions(max_step=max_step or span / 200.0)
+    for ds in (step, 4 * step, step / 4):
+        y_new = _correct(problem, y_pd + ds * t_switch, t_switch, t_switch @ y_pd + ds,
+                         options.tolerance)
+        if y_new is None:
+            continue
+        y_new = y_new[0]
+        x = y_new[:-1]
+        half = len(x1)
+        split = np.abs(x[:half] - (x[half:] - np.tile([shift, 0.0], half // 2)))
+        if np.max(split) < 1e-7 or problem.defect(y_new) is not None:
+            continue
+        _, jac_new = problem.jacobian(y_new)
+        t = _tangent(jac_new, t_switch)
+        tracer = _Tracer(problem, lo, hi, options)
+        end = tracer.run(y_new, t)
+        points = tuple([BranchPoint(problem.value(y_pd), problem.orbit(y_pd))] +
+                       [BranchPoint(problem.value(y), o) for y, o in zip(tracer.ys, tracer.orbits)])
+        return Branch(parameter, seq2, points, tuple(tracer.bifurcations),
+                      ("period_doubling", end))
+    return None
