@@ -41,6 +41,10 @@ from .sequences import (PERIOD1, ImpactSequence, PeriodicOrbit, make_orbit, newt
                         orbit_defect, sequence_map_jacobian, sequence_residual)
 from .simulate import Model
 
+#: Where the tangent's parameter component is at least this, the corrector works at fixed
+#: parameter (the branch is locally a graph over it); elsewhere on the PAL hyperplane.
+GRAPH_SLOPE = 0.5
+
 BIFURCATION_TYPES = ("saddle_node", "period_doubling", "neimark_sacker", "node_focus",
                      "grazing")
 
@@ -240,6 +244,33 @@ def _correct(problem: ContinuationProblem, y_guess: np.ndarray, normal: np.ndarr
     return None
 
 
+def _correct_fixed(problem: ContinuationProblem, y_guess: np.ndarray, tolerance: float,
+                   max_iter: int = 12):
+    """Newton in ``x`` at the fixed parameter of ``y_guess`` (the corrector on the hyperplane
+    value = const); ``(y, iterations)`` or None."""
+    try:
+        model = problem.model(problem.value(y_guess))
+    except ParameterError:
+        return None
+    seq = problem.sequence
+    x = y_guess[:-1].copy()
+    for it in range(1, max_iter + 1):
+        res, jac = sequence_residual(model, seq, x)
+        if not np.all(np.isfinite(res)):
+            return None
+        try:
+            dx = np.linalg.solve(jac, -res)
+        except np.linalg.LinAlgError:
+            return None
+        x = x + dx
+        if np.max(np.abs(dx)) < 1e-10 or (np.max(np.abs(res)) < tolerance and
+                                         np.max(np.abs(dx)) < 1e-8):
+            res = sequence_residual(model, seq, x)[0]
+            if np.max(np.abs(res)) < tolerance * 10:
+                return np.append(x, y_guess[-1]), it
+    return None
+
+
 def _illinois(fun: Callable[[float], float], a: float, fa: float, b: float, fb: float,
               xtol: float = 1e-13, max_iter: int = 80) -> float:
     """Root of ``fun`` in [a, b] (fa, fb of opposite signs) by the Illinois regula falsi."""
@@ -329,9 +360,10 @@ class _Tracer:
             if kind == "neimark_sacker" and self.problem.tests(y)[3] >= 0.0:
                 continue  # det = 1 with real eigenvalues (neutral saddle): no bifurcation
             detail = {"defect": defining_defect(kind, orbit.eigenvalues)}
-            if kind == "node_focus":
-                detail.update({"from": "focus" if f_a[3] < 0 else "node",
-                               "to": "focus" if f_b[3] < 0 else "node"})
+            if kind == "node_focus":  # "from" / "to": with increasing parameter
+                below, above = (f_a, f_b) if y_b[-1] >= y_a[-1] else (f_b, f_a)
+                detail.update({"from": "focus" if below[3] < 0 else "node",
+                               "to": "focus" if above[3] < 0 else "node"})
             found.append((t_a @ (y - y_a), Bifurcation(kind, self.problem.value(y), orbit,
                                                        detail)))
         found.sort(key=lambda item: item[0])
@@ -340,6 +372,7 @@ class _Tracer:
     def accept(self, y):
         self.ys.append(y)
         self.orbits.append(self.problem.orbit(y))
+        return test_functions(self.orbits[-1].jacobian)
 
     def run(self, y0: np.ndarray, t0: np.ndarray) -> str:
         """Trace from ``y0`` along ``t0``; returns why it stopped."""
@@ -347,27 +380,53 @@ class _Tracer:
         scale = problem.scale
         y, t = y0, t0
         column = problem.jacobian(y)[1][:, -1]
-        f = problem.tests(y)
-        self.accept(y)
+        f = self.accept(y)
         ds = min(opt.max_state_step, opt.max_step / scale) * 0.25
         while len(self.ys) < opt.max_points:
             ds_cap = opt.max_state_step
             if abs(t[-1]) > 0:
                 ds_cap = min(ds_cap, opt.max_step / (scale * abs(t[-1])))
             ds = min(ds, ds_cap)
-            found = _correct(problem, y + ds * t, t, t @ y + ds, opt.tolerance, column)
+            y_pred = y + ds * t
+            value_pred = problem.value(y_pred)
+            if abs(t[-1]) >= GRAPH_SLOPE and not (self.lo <= value_pred <= self.hi):
+                # The step leaves the range where the branch is a graph over the parameter:
+                # end exactly on the edge.
+                edge = self.hi if value_pred > self.hi else self.lo
+                s_edge = (edge / scale - y[-1]) / t[-1]
+                y_guess = y + s_edge * t
+                y_guess[-1] = edge / scale
+                found = _correct_fixed(problem, y_guess, opt.tolerance)
+                if found is not None and problem.defect(found[0]) is None:
+                    y_edge = found[0]
+                    orbit_edge = problem.orbit(y_edge)
+                    self.record_crossings(y, t, column, f, y_edge, float(t @ (y_edge - y)),
+                                          test_functions(orbit_edge.jacobian))
+                    self.ys.append(y_edge)
+                    self.orbits.append(orbit_edge)
+                    return "range"
+                ds = 0.9 * s_edge  # a grazing or a failure just before the edge: go closer
+                continue
+            if abs(t[-1]) >= GRAPH_SLOPE:
+                # The branch is a graph over the parameter here: correct on the hyperplane
+                # value = const through the predictor (one model per point instead of one per
+                # iteration); near folds (small tangent component) the PAL hyperplane.
+                found = _correct_fixed(problem, y_pred, opt.tolerance)
+            else:
+                found = _correct(problem, y_pred, t, t @ y_pred, opt.tolerance, column)
             if found is not None:
                 y_new, iterations = found
-                if np.linalg.norm(y_new - (y + ds * t)) > 0.5 * ds + 1e-9:
+                if np.linalg.norm(y_new - y_pred) > 0.5 * ds + 1e-9:
                     found = None  # the corrector wandered off: risk of branch jumping
             if found is None:
                 ds *= 0.5
                 if ds < opt.min_step:
                     return "corrector_failed"
                 continue
+            s_new = float(t @ (y_new - y))  # arclength coordinate of y_new along t
             defect = problem.defect(y_new)
             if defect is not None:
-                y_g, detail = self.locate_grazing(y, t, column, y_new, ds, defect)
+                y_g, detail = self.locate_grazing(y, t, column, y_new, s_new, defect)
                 if y_g is not y:
                     self.record_crossings(y, t, column, f, y_g, t @ (y_g - y), problem.tests(y_g))
                     self.accept(y_g)
@@ -380,28 +439,30 @@ class _Tracer:
                 edge = self.hi if value > self.hi else self.lo
 
                 def edge_gap(s):
-                    y_s = self.point_on(y, t, column, s, y_new, ds)
+                    y_s = self.point_on(y, t, column, s, y_new, s_new)
                     if y_s is None:
                         raise _LocateFailed
                     return problem.value(y_s) - edge
 
                 try:
-                    s_edge = _illinois(edge_gap, 0.0, problem.value(y) - edge, ds, value - edge,
-                                       xtol=1e-14)
+                    s_edge = _illinois(edge_gap, 0.0, problem.value(y) - edge, s_new,
+                                       value - edge, xtol=1e-14)
                 except _LocateFailed:
                     return "range"
-                y_edge = self.point_on(y, t, column, s_edge, y_new, ds)
+                y_edge = self.point_on(y, t, column, s_edge, y_new, s_new)
                 if y_edge is not None and problem.defect(y_edge) is None:
                     self.record_crossings(y, t, column, f, y_edge, s_edge, problem.tests(y_edge))
                     self.accept(y_edge)
                 return "range"
-            f_new = problem.tests(y_new)
-            self.record_crossings(y, t, column, f, y_new, ds, f_new)
+            new_orbit = problem.orbit(y_new)
+            f_new = test_functions(new_orbit.jacobian)
+            self.record_crossings(y, t, column, f, y_new, s_new, f_new)
             jac = problem.jacobian(y_new)[1]
             column = jac[:, -1]
             t = _tangent(jac, t)
             y, f = y_new, f_new
-            self.accept(y)
+            self.ys.append(y)
+            self.orbits.append(new_orbit)
             ds = ds * (1.5 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6)
         return "max_points"
 
@@ -430,14 +491,6 @@ def _initial_tangent(problem: ContinuationProblem, y: np.ndarray, direction: int
     if t[-1] * direction < 0:
         t = -t
     return t
-
-
-def _reversed(b: Bifurcation) -> Bifurcation:
-    if "from" not in b.detail:
-        return b
-    detail = dict(b.detail)
-    detail["from"], detail["to"] = b.detail["to"], b.detail["from"]
-    return Bifurcation(b.type, b.value, b.orbit, detail)
 
 
 def continue_branch(params: Parameters, parameter: str, orbit: PeriodicOrbit, start: float,
@@ -471,7 +524,7 @@ def continue_branch(params: Parameters, parameter: str, orbit: PeriodicOrbit, st
         (back, end_back), (fwd, end_fwd) = halves
         ys = back.ys[::-1] + fwd.ys[1:]
         orbits = back.orbits[::-1] + fwd.orbits[1:]
-        bifs = [_reversed(b) for b in back.bifurcations[::-1]] + fwd.bifurcations
+        bifs = back.bifurcations[::-1] + fwd.bifurcations
         ends = (end_back, end_fwd)
     points = tuple(BranchPoint(problem.value(y), o) for y, o in zip(ys, orbits))
     return Branch(parameter, orbit.sequence, points, tuple(bifs), ends)
@@ -538,3 +591,83 @@ def switch_period_doubling(params: Parameters, parameter: str, bifurcation: Bifu
         return Branch(parameter, seq2, points, tuple(tracer.bifurcations),
                       ("period_doubling", end))
     return None
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """Every branch found in a range, and their bifurcations sorted by value."""
+
+    parameter: str
+    start: float
+    stop: float
+    branches: tuple[Branch, ...]
+
+    @property
+    def bifurcations(self) -> list[Bifurcation]:
+        return sorted((b for br in self.branches for b in br.bifurcations),
+                      key=lambda b: b.value)
+
+    def as_dict(self) -> dict:
+        return {"param": self.parameter, "start": self.start, "stop": self.stop,
+                "branches": [br.as_dict() for br in self.branches],
+                "bifurcations": [b.as_dict() for b in self.bifurcations]}
+
+
+def _on_branch(branch: Branch, orbit: PeriodicOrbit, value: float, params: Parameters,
+               tol: float = 1e-7) -> bool:
+    """Whether ``orbit`` at ``value`` lies on ``branch`` (Newton at ``value`` from the nearest
+    branch points converges to it)."""
+    period = 2.0 * math.pi / orbit.omega
+    values = branch.values
+    if values.size == 0:
+        return False
+    model = None
+    span = max(float(np.ptp(values)), 1e-12)
+    t_i = np.array([pt.orbit.t_i for pt in branch.points])
+    v_i = np.array([pt.orbit.velocity_i for pt in branch.points])
+    dt = np.abs((t_i - orbit.t_i + 0.5 * period) % period - 0.5 * period) / period
+    distance = np.abs(values - value) / span + dt + np.abs(v_i - orbit.velocity_i) / 10.0
+    for k in np.argsort(distance)[:3]:
+        near = branch.points[k].orbit
+        model = model or Model.from_parameters(params.replace(**{branch.parameter: value}))
+        x = near.unknowns
+        x[0::2] += round((orbit.t_i - near.t_i) / period) * period
+        found = newton_sequence(model, orbit.sequence, x)
+        if found is None:
+            continue
+        x1 = found[0]
+        x1[0::2] -= math.floor(x1[0] / period) * period
+        if np.max(np.abs(x1 - orbit.unknowns)) < tol * 100:
+            return True
+    return False
+
+
+def sweep_period1(params: Parameters, parameter: str, start: float, stop: float, num: int = 500,
+                  *, seeds: int = 5, sequence: ImpactSequence = PERIOD1) -> Sweep:
+    """Follow every period-1 branch found in ``[start, stop]``.
+
+    Seeds: the cold multi-start :func:`.periodic.find_period1_orbits` at ``seeds`` evenly
+    spaced values (ends included); each seed not on an already traced branch is continued both
+    ways.  Consecutive points differ by at most ``(stop - start) / (num - 1)`` in the parameter.
+    """
+    from .periodic import find_period1_orbits
+
+    if sequence != PERIOD1 and sequence.walls != (1, 2):
+        raise ParameterError([("sequence", "sweep_period1 seeds (1, 2) orbits only")])
+    if num < 2:
+        raise ParameterError([("num", f"must be >= 2, got {num!r}")])
+    lo, hi = sorted((float(start), float(stop)))
+    params.replace(**{parameter: lo})
+    params.replace(**{parameter: hi})
+    max_step = (hi - lo) / (num - 1)
+    branches: list[Branch] = []
+    for value in np.linspace(lo, hi, max(seeds, 1)) if seeds > 1 else [0.5 * (lo + hi)]:
+        seed_params = params.replace(**{parameter: float(value)})
+        model = Model.from_parameters(seed_params)
+        for found in find_period1_orbits(model, sequence.periods):
+            orbit = make_orbit(model, sequence, found.unknowns)
+            if any(_on_branch(br, orbit, float(value), params) for br in branches):
+                continue
+            branches.append(continue_branch(seed_params, parameter, orbit, lo, hi,
+                                            max_step=max_step))
+    return Sweep(parameter, lo, hi, tuple(branches))
