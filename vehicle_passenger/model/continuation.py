@@ -43,7 +43,7 @@ from .simulate import Model
 
 #: Where the tangent's parameter component is at least this, the corrector works at fixed
 #: parameter (the branch is locally a graph over it); elsewhere on the PAL hyperplane.
-GRAPH_SLOPE = 0.5
+GRAPH_SLOPE = 0.05
 
 BIFURCATION_TYPES = ("saddle_node", "period_doubling", "neimark_sacker", "node_focus",
                      "grazing")
@@ -311,6 +311,8 @@ class _Tracer:
     def point_on(self, y_a, t_a, column, s, y_b, s_b):
         """The corrector solution on the hyperplane ``t_a·(y - y_a) = s`` (start: the chord
         from ``y_a`` to ``y_b`` at ``s_b``)."""
+        if callable(column):
+            column = column()
         guess = y_a + (y_b - y_a) * (s / s_b)
         found = _correct(self.problem, guess, t_a, t_a @ y_a + s, self.options.tolerance, column)
         return None if found is None else found[0]
@@ -379,7 +381,15 @@ class _Tracer:
         problem, opt = self.problem, self.options
         scale = problem.scale
         y, t = y0, t0
-        column = problem.jacobian(y)[1][:, -1]
+        columns: dict[int, np.ndarray] = {}
+
+        def column():
+            """∂R/∂(value/scale) at the current point, computed when first needed."""
+            if id(y) not in columns:
+                columns.clear()
+                columns[id(y)] = problem.jacobian(y)[1][:, -1]
+            return columns[id(y)]
+
         f = self.accept(y)
         ds = min(opt.max_state_step, opt.max_step / scale) * 0.25
         while len(self.ys) < opt.max_points:
@@ -407,13 +417,15 @@ class _Tracer:
                     return "range"
                 ds = 0.9 * s_edge  # a grazing or a failure just before the edge: go closer
                 continue
+            found = None
             if abs(t[-1]) >= GRAPH_SLOPE:
                 # The branch is a graph over the parameter here: correct on the hyperplane
                 # value = const through the predictor (one model per point instead of one per
-                # iteration); near folds (small tangent component) the PAL hyperplane.
+                # iteration); near folds (small tangent component), or if that fails, on the
+                # PAL hyperplane.
                 found = _correct_fixed(problem, y_pred, opt.tolerance)
-            else:
-                found = _correct(problem, y_pred, t, t @ y_pred, opt.tolerance, column)
+            if found is None:
+                found = _correct(problem, y_pred, t, t @ y_pred, opt.tolerance, column())
             if found is not None:
                 y_new, iterations = found
                 if np.linalg.norm(y_new - y_pred) > 0.5 * ds + 1e-9:
@@ -457,9 +469,9 @@ class _Tracer:
             new_orbit = problem.orbit(y_new)
             f_new = test_functions(new_orbit.jacobian)
             self.record_crossings(y, t, column, f, y_new, s_new, f_new)
-            jac = problem.jacobian(y_new)[1]
-            column = jac[:, -1]
-            t = _tangent(jac, t)
+            # Secant predictor: the chord between the last two points, normalised (as good as
+            # the Jacobian's null vector for these steps, and it needs no model at value + h).
+            t = (y_new - y) / np.linalg.norm(y_new - y)
             y, f = y_new, f_new
             self.ys.append(y)
             self.orbits.append(new_orbit)
@@ -643,11 +655,13 @@ def _on_branch(branch: Branch, orbit: PeriodicOrbit, value: float, params: Param
 
 
 def sweep_period1(params: Parameters, parameter: str, start: float, stop: float, num: int = 500,
-                  *, seeds: int = 5, sequence: ImpactSequence = PERIOD1) -> Sweep:
+                  *, seeds: int = 5, sequence: ImpactSequence = PERIOD1,
+                  seed_grid: tuple[int, int] = (12, 6)) -> Sweep:
     """Follow every period-1 branch found in ``[start, stop]``.
 
     Seeds: the cold multi-start :func:`.periodic.find_period1_orbits` at ``seeds`` evenly
-    spaced values (ends included); each seed not on an already traced branch is continued both
+    spaced values (ends included; ``seed_grid`` = its (phase, flight-time) starts, 12 × 6 finds
+    the same orbits as the default 24 × 12 on the paper's set at a quarter of the cost); each seed not on an already traced branch is continued both
     ways.  Consecutive points differ by at most ``(stop - start) / (num - 1)`` in the parameter.
     """
     from .periodic import find_period1_orbits
@@ -664,7 +678,8 @@ def sweep_period1(params: Parameters, parameter: str, start: float, stop: float,
     for value in np.linspace(lo, hi, max(seeds, 1)) if seeds > 1 else [0.5 * (lo + hi)]:
         seed_params = params.replace(**{parameter: float(value)})
         model = Model.from_parameters(seed_params)
-        for found in find_period1_orbits(model, sequence.periods):
+        for found in find_period1_orbits(model, sequence.periods, n_phase=seed_grid[0],
+                                         n_flight=seed_grid[1]):
             orbit = make_orbit(model, sequence, found.unknowns)
             if any(_on_branch(br, orbit, float(value), params) for br in branches):
                 continue
