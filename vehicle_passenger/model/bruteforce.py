@@ -66,7 +66,8 @@ def brute_force_diagram(params: Parameters, parameter: str, values: Sequence[flo
                         walls: Sequence[int] = (FRONT_WALL,), workers: int = 2,
                         progress: bool = False) -> BruteForceDiagram:
     """Simulate every value of ``parameter`` for ``periods`` ground periods from
-    ``initial_state = (t0, Θ0, Θ̇0)`` (Θ0 None: on wall 1) and record the impacts on ``walls`` in
+    ``initial_state = (t0, Θ0, Θ̇0)`` (Θ0 None: on wall 1), or from one such state per value (a
+    list as long as ``values``), and record the impacts on ``walls`` in
     the last ``record_periods`` periods.
 
     ``workers`` > 1 runs the values in that many processes; ``progress`` shows a tqdm bar on
@@ -81,8 +82,14 @@ def brute_force_diagram(params: Parameters, parameter: str, values: Sequence[flo
         raise ParameterError([("workers", f"must be >= 1, got {workers!r}")])
     for v in {min(values, default=0.0), max(values, default=0.0)} if values else ():
         params.replace(**{parameter: v})  # a bad parameter name or value fails here, once
-    tasks = [(params, parameter, v, periods, record_periods, tuple(initial_state),
-              tuple(walls)) for v in values]
+    if len(initial_state) == 3 and not isinstance(initial_state[0], (tuple, list)):
+        states = [tuple(initial_state)] * len(values)
+    else:
+        states = [tuple(s) for s in initial_state]
+        if len(states) != len(values):
+            raise ParameterError([("initial_state", "give one state or one per value")])
+    tasks = [(params, parameter, v, periods, record_periods, state, tuple(walls))
+             for v, state in zip(values, states)]
     bar = None
     if progress:
         from tqdm import tqdm
