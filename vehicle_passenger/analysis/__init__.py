@@ -1,0 +1,1 @@
+"""Figures and replay analysis (matplotlib, Agg)."""

@@ -1,0 +1,438 @@
+"""The paper's Figs. 2-11, recomputed (matplotlib, Agg backend).
+
+Each ``figN(params, out_dir, …)`` computes the numbers, writes ``figN.png`` laid out like the
+paper's figure and ``figN.csv`` with the numbers behind it, and returns a :class:`FigureResult`.
+
+* Figs. 2-4: (a) wall-1 impact phase ωt_i mod 2π, (b) velocity after the wall-1 impact,
+  (c) Re λ and (d) Im λ of DP, against the swept parameter.  Continuation branches solid where
+  stable and dashed where unstable (period-1 orbits black, period-2 orbits born in period
+  doublings blue); brute-force simulation as dots; located bifurcations as vertical ticks.
+* Fig. 5: stability of the period-1 orbit in the (amplitude, seat_damping) plane, and the
+  paper's panels (b)-(d): the classification along the amplitude for C3 = 0, 100, 130.
+* Figs. 6-7: phase planes (Θ, Θ̇) of the settled motion; Figs. 8-11: Θ(t) and Θ̇(t).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vehicle_passenger.model.bruteforce import (PAPER_INITIAL_STATE, BruteForceDiagram,  # noqa: E402
+                                                brute_force_diagram)
+from vehicle_passenger.model.continuation import (Branch, Sweep, sweep_period1,  # noqa: E402
+                                                  switch_period_doubling)
+from vehicle_passenger.model.parameters import Parameters  # noqa: E402
+from vehicle_passenger.model.sequences import (PeriodicOrbit, orbit_from_simulation,  # noqa: E402
+                                               solve_sequence)
+from vehicle_passenger.model.simulate import Model, simulate  # noqa: E402
+
+LABELS = {"amplitude": "A (m)", "seat_damping": "C3 (N m s/rad)", "speed": "v (m/s)"}
+STYLE = {"saddle_node": ("tab:red", "SN"), "period_doubling": ("tab:purple", "PD"),
+         "neimark_sacker": ("tab:orange", "NS"), "node_focus": ("tab:green", "NF"),
+         "grazing": ("tab:gray", "G")}
+
+
+@dataclass
+class FigureResult:
+    name: str
+    png: Path
+    csv: Path
+    summary: dict = field(default_factory=dict)
+
+
+def _label(name: str) -> str:
+    return LABELS.get(name, name)
+
+
+def _write_csv(path: Path, header: Sequence[str], rows) -> None:
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow([f"{v:.12g}" if isinstance(v, float) else v for v in row])
+
+
+# -- Figs. 2-4 --------------------------------------------------------------------------------
+
+@dataclass
+class BranchDiagram:
+    sweep: Sweep
+    doubled: list[Branch]
+    brute: BruteForceDiagram | None
+
+
+def compute_branch_diagram(params: Parameters, parameter: str, start: float, stop: float, *,
+                           num: int = 500, brute_num: int = 500, periods: int = 200,
+                           record_periods: int = 50, workers: int = 2,
+                           progress: bool = False) -> BranchDiagram:
+    """Continuation of every period-1 branch, branch switching at each period doubling, and
+    the brute-force diagram started (as in the paper) from the stable analytic orbit where
+    there is one (off it by 1e-3 s, 1e-2 rad/s), else from the paper's initial state."""
+    sweep = sweep_period1(params, parameter, start, stop, num)
+    doubled = []
+    for b in sweep.bifurcations:
+        if b.type == "period_doubling" and b.orbit is not None:
+            br = switch_period_doubling(params, parameter, b, start, stop,
+                                        max_step=(stop - start) / (num - 1))
+            if br is not None:
+                doubled.append(br)
+    brute = None
+    if brute_num:
+        values = np.linspace(start, stop, brute_num)
+        starts = []
+        stable = [(pt.value, pt.orbit) for br in sweep.branches for pt in br.points
+                  if pt.orbit.is_stable]
+        step = (stop - start) / max(num - 1, 1)
+        for v in values:
+            near = min(stable, key=lambda s: abs(s[0] - v), default=None)
+            if near is not None and abs(near[0] - v) <= 2 * step:
+                o = near[1]
+                starts.append((o.t_i + 1e-3, params.front_wall_angle, o.velocity_i + 1e-2))
+            else:
+                t0, _, v0 = PAPER_INITIAL_STATE
+                starts.append((t0, params.front_wall_angle, v0))
+        brute = brute_force_diagram(params, parameter, values, periods=periods,
+                                    record_periods=record_periods, initial_state=starts,
+                                    workers=workers, progress=progress)
+    return BranchDiagram(sweep, doubled, brute)
+
+
+def _segments(branch: Branch):
+    """Runs of consecutive points with the same stability: (stable, points)."""
+    runs, current, flag = [], [], None
+    for pt in branch.points:
+        s = pt.orbit.is_stable
+        if flag is None or s == flag:
+            current.append(pt)
+        else:
+            runs.append((flag, current))
+            current = [current[-1], pt]
+        flag = s
+    if current:
+        runs.append((flag, current))
+    return runs
+
+
+def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
+    sweep = diagram.sweep
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True)
+    (ax_p, ax_v), (ax_re, ax_im) = axes
+    brute = diagram.brute
+    if brute is not None and brute.values.size:
+        ax_p.plot(brute.values, brute.phases, ",", color="tab:gray", alpha=0.8)
+        ax_p.plot(brute.values, brute.phases, ".", ms=1.0, color="tab:gray", label="simulation")
+        ax_v.plot(brute.values, brute.velocities, ".", ms=1.0, color="tab:gray")
+    for branches, color in ((sweep.branches, "k"), (diagram.doubled, "tab:blue")):
+        for br in branches:
+            for stable, pts in _segments(br):
+                style = "-" if stable else "--"
+                lw = 1.6 if stable else 0.9
+                vals = np.array([p.value for p in pts])
+                for k in range(1 if color == "k" else 2):  # period-2: both wall-1 impacts
+                    idx = 2 * k
+                    ph = np.array([p.orbit.phases[idx] for p in pts])
+                    ph_jump = np.abs(np.diff(ph)) > math.pi
+                    ph = ph.copy()
+                    ph[1:][ph_jump] = np.nan
+                    ax_p.plot(vals, ph, style, color=color, lw=lw)
+                    ax_v.plot(vals, [p.orbit.velocities[idx] for p in pts], style, color=color,
+                              lw=lw)
+                for j in range(2):
+                    ax_re.plot(vals, [p.orbit.eigenvalues[j].real for p in pts], style,
+                               color=color, lw=lw)
+                    ax_im.plot(vals, [p.orbit.eigenvalues[j].imag for p in pts], style,
+                               color=color, lw=lw)
+    bifs = sweep.bifurcations + [b for br in diagram.doubled for b in br.bifurcations]
+    for b in bifs:
+        if b.type == "grazing":
+            continue
+        color, tag = STYLE[b.type]
+        ax_re.axvline(b.value, color=color, lw=0.5, alpha=0.5)
+        ax_re.annotate(tag, (b.value, 1.0), xycoords=("data", "axes fraction"), fontsize=6,
+                       color=color, rotation=90, va="top")
+    ax_re.axhline(1.0, color="k", lw=0.4, ls=":")
+    ax_re.axhline(-1.0, color="k", lw=0.4, ls=":")
+    ax_re.set_ylim(-2.0, 2.0)
+    ax_im.set_ylim(-1.2, 1.2)
+    ax_p.set_ylim(0, 2 * math.pi)
+    ax_p.set_ylabel("impact phase ωt_i mod 2π (rad)")
+    ax_v.set_ylabel("velocity after wall-1 impact (rad/s)")
+    ax_re.set_ylabel("Re λ")
+    ax_im.set_ylabel("Im λ")
+    for ax, tag in zip(axes.flat, "abcd"):
+        ax.set_title(f"({tag})", loc="left", fontsize=10)
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel(_label(sweep.parameter))
+    fig.suptitle(title + "\nsolid: stable, dashed: unstable; black: period-1, blue: period-2; "
+                 "dots: simulation", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def branch_rows(diagram: BranchDiagram):
+    header = ["source", "branch", "sequence", "periods", "value", "phase", "velocity",
+              "re_l1", "im_l1", "re_l2", "im_l2", "classification", "bifurcation"]
+    rows = []
+    for tag, branches in (("continuation", diagram.sweep.branches),
+                          ("continuation_doubled", diagram.doubled)):
+        for k, br in enumerate(branches):
+            seq = "-".join(map(str, br.sequence.walls))
+            for pt in br.points:
+                o = pt.orbit
+                l1, l2 = o.eigenvalues
+                rows.append([tag, k, seq, br.sequence.periods, pt.value, o.phase_i,
+                             o.velocity_i, l1.real, l1.imag, l2.real, l2.imag, o.classification,
+                             ""])
+            for b in br.bifurcations:
+                o = b.orbit
+                l1, l2 = o.eigenvalues
+                rows.append([tag, k, seq, br.sequence.periods, b.value, o.phase_i,
+                             o.velocity_i, l1.real, l1.imag, l2.real, l2.imag, o.classification,
+                             b.type])
+    if diagram.brute is not None:
+        for v, ph, vel in zip(diagram.brute.values, diagram.brute.phases,
+                              diagram.brute.velocities):
+            rows.append(["simulation", "", "", "", float(v), float(ph), float(vel), "", "", "",
+                         "", "", ""])
+    return header, rows
+
+
+def _branch_figure(name, params, parameter, start, stop, title, out_dir, **kw):
+    out_dir = Path(out_dir)
+    diagram = compute_branch_diagram(params, parameter, start, stop, **kw)
+    png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
+    plot_branch_diagram(diagram, title, png)
+    _write_csv(csv_path, *branch_rows(diagram))
+    bifs = diagram.sweep.bifurcations + [b for br in diagram.doubled for b in br.bifurcations]
+    summary = {"bifurcations": [{"type": b.type, "value": b.value,
+                                 "sequence": list(b.orbit.sequence.walls),
+                                 **({"to": b.detail["to"]} if "to" in b.detail else {})}
+                                for b in sorted(bifs, key=lambda b: b.value)]}
+    return FigureResult(name, png, csv_path, summary)
+
+
+def fig2(params: Parameters, out_dir, **kw) -> FigureResult:
+    return _branch_figure("fig2", params.replace(seat_damping=0.0), "amplitude", 0.0, 1.0,
+                          "Fig. 2: C3 = 0, amplitude swept", out_dir, **kw)
+
+
+def fig3(params: Parameters, out_dir, **kw) -> FigureResult:
+    return _branch_figure("fig3", params.replace(seat_damping=100.0), "amplitude", 0.0, 1.0,
+                          "Fig. 3: C3 = 100 N m s/rad, amplitude swept", out_dir, **kw)
+
+
+def fig4(params: Parameters, out_dir, **kw) -> FigureResult:
+    return _branch_figure("fig4", params.replace(amplitude=0.4), "seat_damping", 0.0, 200.0,
+                          "Fig. 4: A = 0.4 m, seat damping swept", out_dir, **kw)
+
+
+# -- Fig. 5 -----------------------------------------------------------------------------------
+
+_CLASS_CODE = {"none": 0, "unstable": 1, "stable_node": 2, "stable_focus": 3}
+
+
+def stability_map(params: Parameters, amplitudes: np.ndarray, dampings: np.ndarray,
+                  num: int = 200) -> np.ndarray:
+    """Code per (damping, amplitude): 0 no period-1 orbit, 1 only unstable ones, 2 a stable
+    node, 3 a stable focus (from continuation in the amplitude at each damping)."""
+    codes = np.zeros((len(dampings), len(amplitudes)), dtype=int)
+    lo, hi = float(amplitudes.min()), float(amplitudes.max())
+    step = (hi - lo) / (num - 1)
+    for i, c3 in enumerate(dampings):
+        sweep = sweep_period1(params.replace(seat_damping=float(c3)), "amplitude", lo, hi, num,
+                              seeds=5)
+        pts = [(pt.value, pt.orbit) for br in sweep.branches for pt in br.points]
+        if not pts:
+            continue
+        vals = np.array([v for v, _ in pts])
+        for j, a in enumerate(amplitudes):
+            near = [o for v, o in zip(vals, (o for _, o in pts)) if abs(v - a) <= 1.01 * step]
+            stable = [o for o in near if o.is_stable]
+            if stable:
+                codes[i, j] = _CLASS_CODE[stable[0].classification]
+            elif near:
+                codes[i, j] = 1
+    return codes
+
+
+def fig5(params: Parameters, out_dir, *, n_amplitude: int = 201, n_damping: int = 41,
+         **_) -> FigureResult:
+    out_dir = Path(out_dir)
+    amplitudes = np.linspace(0.0, 1.0, n_amplitude)
+    dampings = np.linspace(0.0, 200.0, n_damping)
+    codes = stability_map(params, amplitudes, dampings)
+    from matplotlib.colors import ListedColormap
+    cmap = ListedColormap(["white", "#d9d9d9", "#6baed6", "#fd8d3c"])
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    ax = axes[0, 0]
+    ax.pcolormesh(amplitudes, dampings, codes, cmap=cmap, vmin=-0.5, vmax=3.5, shading="nearest")
+    ax.axvline(0.4, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("A (m)")
+    ax.set_ylabel("C3 (N m s/rad)")
+    ax.set_title("(a) stability of the period-1 orbit; dotted: A = 0.4 m (Fig. 4)", loc="left",
+                 fontsize=9)
+    from matplotlib.patches import Patch
+    ax.legend(handles=[Patch(color=c, label=l) for c, l in
+                       zip(cmap.colors, ["no period-1 orbit", "unstable only", "stable node",
+                                         "stable focus"])], fontsize=7, loc="upper left")
+    rows = [[float(c3), float(a), int(codes[i, j])] for i, c3 in enumerate(dampings)
+            for j, a in enumerate(amplitudes)]
+    for ax, c3, tag in zip((axes[0, 1], axes[1, 0], axes[1, 1]), (0.0, 100.0, 130.0), "bcd"):
+        i = int(np.argmin(np.abs(dampings - c3)))
+        if abs(dampings[i] - c3) > 1e-9:
+            line = stability_map(params, amplitudes, np.array([c3]))[0]
+        else:
+            line = codes[i]
+        ax.pcolormesh(amplitudes, [0, 1], np.vstack([line, line]), cmap=cmap, vmin=-0.5,
+                      vmax=3.5, shading="nearest")
+        sweep = sweep_period1(params.replace(seat_damping=c3), "amplitude", 0.0, 1.0, 300)
+        for b in sweep.bifurcations:
+            if b.type in ("saddle_node", "period_doubling", "node_focus"):
+                color, t = STYLE[b.type]
+                ax.axvline(b.value, color=color, lw=1.0)
+                ax.annotate(f"{t} {b.value:.4f}", (b.value, 0.95), fontsize=6, rotation=90,
+                            va="top", color=color)
+        ax.set_yticks([])
+        ax.set_xlabel("A (m)")
+        ax.set_title(f"({tag}) C3 = {c3:g} N m s/rad", loc="left", fontsize=9)
+    fig.suptitle("Fig. 5: stability conditions of the period-1 impact motion", fontsize=10)
+    fig.tight_layout()
+    png, csv_path = out_dir / "fig5.png", out_dir / "fig5.csv"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    _write_csv(csv_path, ["seat_damping", "amplitude",
+                          "code(0 none,1 unstable,2 stable node,3 stable focus)"], rows)
+    return FigureResult("fig5", png, csv_path, {})
+
+
+# -- Figs. 6-11 -------------------------------------------------------------------------------
+
+def settled_orbit(params: Parameters) -> tuple[PeriodicOrbit | None, tuple[float, float, float]]:
+    """The periodic motion the simulation settles on from the stable period-1 orbit (or from
+    the paper's initial state), and the initial state used."""
+    model = Model.from_parameters(params)
+    sweep = sweep_period1(params, "amplitude", params.amplitude - 1e-3, params.amplitude + 1e-3,
+                          3, seeds=2)
+    stable = [pt.orbit for br in sweep.branches for pt in br.points if pt.orbit.is_stable]
+    if stable:
+        o = solve_sequence(model, stable[0].sequence, stable[0]) or stable[0]
+        return o, (o.t_i, params.front_wall_angle, o.velocity_i)
+    t0, _, v0 = PAPER_INITIAL_STATE
+    found = orbit_from_simulation(model, t0, params.front_wall_angle, v0)
+    if found is not None:
+        return found, (found.t_i, params.front_wall_angle, found.velocity_i)
+    return None, (t0, params.front_wall_angle, v0)
+
+
+def _motion(params: Parameters, periods: int, samples_per_period: int = 400):
+    orbit, (t0, th0, v0) = settled_orbit(params)
+    model = Model.from_parameters(params)
+    result = simulate(model, t0, th0, v0, periods * params.period)
+    times = np.linspace(result.t_start, result.t_end, periods * samples_per_period + 1)
+    # Sample just after each impact too, so the velocity jumps are drawn as jumps.
+    theta, theta_dot = result.sample(times)
+    return orbit, (t0, th0, v0), times, theta, theta_dot, result
+
+
+def _phase_planes(name, params, amplitudes, title, out_dir):
+    out_dir = Path(out_dir)
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    rows, summary = [], {}
+    for ax, a, tag in zip(axes.flat, amplitudes, "abcd"):
+        p = params.replace(amplitude=a)
+        orbit, start, times, theta, theta_dot, _ = _motion(p, 8)
+        jump = np.abs(np.diff(theta_dot)) > 1.0
+        td = theta_dot.copy()
+        td[1:][jump] = np.nan
+        ax.plot(theta, td, "k-", lw=0.9)
+        ax.axvline(p.front_wall_angle, color="tab:red", lw=0.6)
+        ax.axvline(p.rear_wall_angle, color="tab:red", lw=0.6)
+        seq = "-".join(map(str, orbit.sequence.walls)) + f"/{orbit.sequence.periods}" \
+            if orbit else "?"
+        ax.set_title(f"({tag}) A = {a:g} m, t0 = {start[0]:.4f} s, Θ̇0 = {start[2]:.4f} rad/s, "
+                     f"sequence {seq}", loc="left", fontsize=8)
+        ax.set_xlabel("Θ (rad)")
+        ax.set_ylabel("Θ̇ (rad/s)")
+        ax.grid(alpha=0.3)
+        summary[str(a)] = {"t0": start[0], "velocity0": start[2], "sequence": seq,
+                           "classification": orbit.classification if orbit else None}
+        rows.extend([a, float(t), float(x), float(y)] for t, x, y in zip(times, theta, theta_dot))
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    _write_csv(csv_path, ["amplitude", "time", "theta", "theta_dot"], rows)
+    return FigureResult(name, png, csv_path, summary)
+
+
+def fig6(params: Parameters, out_dir, **_) -> FigureResult:
+    return _phase_planes("fig6", params.replace(seat_damping=0.0), (0.1, 0.4, 0.47, 0.8),
+                         "Fig. 6: phase planes, C3 = 0 (Θ_r1 = 0.9851 rad)", out_dir)
+
+
+def fig7(params: Parameters, out_dir, **_) -> FigureResult:
+    return _phase_planes("fig7", params.replace(seat_damping=100.0), (0.4, 0.6, 0.7, 0.75),
+                         "Fig. 7: phase planes, C3 = 100 N m s/rad", out_dir)
+
+
+def _time_history(name, params, amplitude, out_dir, number):
+    out_dir = Path(out_dir)
+    p = params.replace(seat_damping=0.0, amplitude=amplitude)
+    orbit, start, times, theta, theta_dot, _ = _motion(p, 5)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax1.plot(times, theta, "k-", lw=1.0)
+    ax1.axhline(p.front_wall_angle, color="tab:red", lw=0.6)
+    ax1.axhline(p.rear_wall_angle, color="tab:red", lw=0.6)
+    td = theta_dot.copy()
+    td[1:][np.abs(np.diff(theta_dot)) > 1.0] = np.nan
+    ax2.plot(times, td, "k-", lw=1.0)
+    ax1.set_ylabel("Θ = θ - ψ (rad)")
+    ax2.set_ylabel("Θ̇ (rad/s)")
+    ax2.set_xlabel("t (s)")
+    ax1.set_title("(a)", loc="left")
+    ax2.set_title("(b)", loc="left")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    seq = "-".join(map(str, orbit.sequence.walls)) + f"/{orbit.sequence.periods}" if orbit else "?"
+    fig.suptitle(f"Fig. {number}: C3 = 0, A = {amplitude:g} m, t0 = {start[0]:.4f} s, "
+                 f"Θ0 = {start[1]:.4f} rad, Θ̇0 = {start[2]:.4f} rad/s (sequence {seq})",
+                 fontsize=10)
+    fig.tight_layout()
+    png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    _write_csv(csv_path, ["time", "theta", "theta_dot"],
+               ([float(t), float(x), float(y)] for t, x, y in zip(times, theta, theta_dot)))
+    return FigureResult(name, png, csv_path, {"t0": start[0], "velocity0": start[2],
+                                              "sequence": seq})
+
+
+def fig8(params, out_dir, **_):
+    return _time_history("fig8", params, 0.1, out_dir, 8)
+
+
+def fig9(params, out_dir, **_):
+    return _time_history("fig9", params, 0.4, out_dir, 9)
+
+
+def fig10(params, out_dir, **_):
+    return _time_history("fig10", params, 0.47, out_dir, 10)
+
+
+def fig11(params, out_dir, **_):
+    return _time_history("fig11", params, 0.8, out_dir, 11)
+
+
+FIGURES = {f"fig{k}": globals()[f"fig{k}"] for k in range(2, 12)}
