@@ -258,3 +258,21 @@ def test_brute_force_parallel_equals_serial():
     assert np.allclose(a.phases, b.phases, atol=0, rtol=0)
     assert math.isclose(float(a.velocities.sum()), float(b.velocities.sum()), rel_tol=0,
                         abs_tol=0)
+
+
+@pytest.mark.parametrize("amplitude, seat_damping", [(0.4, 0.0), (0.4, 100.0), (0.6, 0.0),
+                                                     (0.8, 0.0), (0.47, 0.0), (0.7, 100.0)])
+def test_map_determinant_obeys_liouville(amplitude, seat_damping):
+    """Independent check of DP: a flight contracts the flux measure |Θ̇| dt dΘ̇ by
+    exp(-C3/(mL²) τ) and an impact scales it by μ², so over one period
+    det DP = Π μ_k² · exp(-C3 N T / (mL²)), whatever the impact sequence."""
+    params = PAPER.replace(amplitude=amplitude, seat_damping=seat_damping)
+    orbit = orbit_from_simulation(params, 0.7936, params.front_wall_angle, -5.2655)
+    assert orbit is not None
+    model = Model.from_parameters(params)
+    dp = sequence_map_jacobian(model, orbit.sequence, orbit.unknowns)
+    mu = {1: params.front_restitution, 2: params.rear_restitution}
+    expected = math.prod(mu[w] ** 2 for w in orbit.sequence.walls) * math.exp(
+        -seat_damping / (params.passenger_mass * params.bar_length ** 2)
+        * orbit.sequence.periods * params.period)
+    assert abs(np.linalg.det(dp) - expected) < 1e-9 * max(1.0, np.max(np.abs(dp)))

@@ -17,6 +17,8 @@ from vehicle_passenger.model.parameters import ParameterError
 COMMANDS = {
     "period1": "period1",
     "simulate": "simulate",
+    "sweep": "sweep",
+    "reproduce": "reproduce",
 }
 
 EXIT_USAGE = 2

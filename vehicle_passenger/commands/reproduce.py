@@ -1,0 +1,61 @@
+"""Recompute the paper's figures: ``fig2`` … ``fig11`` or ``all``.  Each writes ``figN.png``
+(laid out like the paper's figure) and ``figN.csv`` (the numbers behind it) into ``--out``.
+
+Figs. 2-4: continuation branches (solid stable, dashed unstable) with brute-force simulation
+dots and the bifurcation values; Fig. 5: stability regions in the (amplitude, seat_damping)
+plane; Figs. 6-7: phase planes; Figs. 8-11: time histories.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from vehicle_passenger.commands import parameters_from_args, print_json
+from vehicle_passenger.model.parameters import ParameterError
+
+help = "recompute the paper's Figs. 2-11 (PNG + CSV)"
+
+NAMES = [f"fig{k}" for k in range(2, 12)]
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("figure", choices=NAMES + ["all"], help="which figure")
+    parser.add_argument("--out", default="out/figures", metavar="DIR",
+                        help="output directory (default out/figures)")
+    parser.add_argument("--num", type=int, default=500,
+                        help="continuation resolution and brute-force values (default 500)")
+    parser.add_argument("--periods", type=int, default=200,
+                        help="brute force: ground periods simulated per value (default 200)")
+    parser.add_argument("--record", type=int, default=50,
+                        help="brute force: last periods recorded (default 50)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="brute force: processes (default 2)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+
+
+def run(args) -> int:
+    from vehicle_passenger.analysis.figures import FIGURES
+
+    if args.num < 2 or args.workers < 1 or not 0 < args.record <= args.periods:
+        raise ParameterError([("--num/--workers/--record", "need num >= 2, workers >= 1, "
+                               "0 < record <= periods")])
+    params, _ = parameters_from_args(args)
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = NAMES if args.figure == "all" else [args.figure]
+    done = []
+    for name in names:
+        t0 = time.perf_counter()
+        result = FIGURES[name](params, out_dir, num=args.num, brute_num=args.num,
+                               periods=args.periods, record_periods=args.record,
+                               workers=args.workers, progress=not args.json)
+        seconds = time.perf_counter() - t0
+        done.append({"figure": name, "png": str(result.png), "csv": str(result.csv),
+                     "seconds": seconds, **result.summary})
+        if not args.json:
+            print(f"{name}: {result.png} {result.csv} ({seconds:.1f} s)", file=sys.stdout)
+    if args.json:
+        print_json({"figures": done})
+    return 0

@@ -1,0 +1,73 @@
+"""Follow every period-1 branch (Eq. 32) over a parameter range by pseudo-arclength
+continuation, with eigenvalues (Eq. 35), classification and the located bifurcations
+(saddle-node, period doubling, Neimark-Sacker, node-focus transitions, grazing).
+
+JSON (``--json``): ``{"param", "start", "stop", "branches": [{"sequence", "periods", "ends",
+"points": [{"value", "t_i", "phase_i", "velocity_i", "eigenvalues", "classification"}],
+"bifurcations": [...]}], "bifurcations": [{"type", "value", "defect", …}]}`` with eigenvalues as
+``[re, im]`` pairs; bifurcations sorted by value.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from vehicle_passenger.commands import parameters_from_args, print_json
+from vehicle_passenger.model.parameters import ParameterError, SPECS_BY_NAME
+from vehicle_passenger.model.continuation import sweep_period1
+
+help = "continue every period-1 branch over a parameter range and locate its bifurcations"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--param", required=True, metavar="NAME",
+                        help="the parameter to sweep (e.g. amplitude, seat_damping, speed)")
+    parser.add_argument("--start", type=float, required=True, help="first value")
+    parser.add_argument("--stop", type=float, required=True, help="last value")
+    parser.add_argument("--num", type=int, default=500,
+                        help="resolution: points differ by at most (stop-start)/(num-1) in the "
+                             "parameter (default 500)")
+    parser.add_argument("--seeds", type=int, default=5,
+                        help="values where a cold multi-start looks for branches (default 5)")
+    parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument("--plot", metavar="PNG", help="write the branch diagram to PNG")
+
+
+def run(args) -> int:
+    if args.param not in SPECS_BY_NAME:
+        raise ParameterError([("--param", f"unknown parameter {args.param!r}")])
+    if args.num < 2:
+        raise ParameterError([("--num", f"must be >= 2, got {args.num}")])
+    if args.seeds < 1:
+        raise ParameterError([("--seeds", f"must be >= 1, got {args.seeds}")])
+    if not args.start < args.stop and not args.start > args.stop:
+        raise ParameterError([("--stop", "must differ from --start")])
+    params, _ = parameters_from_args(args)
+    sweep = sweep_period1(params, args.param, args.start, args.stop, args.num, seeds=args.seeds)
+    if args.plot:
+        from vehicle_passenger.analysis.figures import BranchDiagram, plot_branch_diagram
+        plot_branch_diagram(BranchDiagram(sweep, [], None),
+                            f"period-1 branches, {args.param} swept", args.plot)
+    if args.json:
+        print_json(sweep.as_dict())
+        return 0
+    out = sys.stdout
+    out.write(f"{args.param} from {sweep.start:g} to {sweep.stop:g}: "
+              f"{len(sweep.branches)} period-1 branch(es)\n")
+    for k, br in enumerate(sweep.branches, 1):
+        vals = br.values
+        stable = sum(pt.orbit.is_stable for pt in br.points)
+        out.write(f"  branch {k}: {len(br.points)} points, {vals.min():.6g} .. {vals.max():.6g}, "
+                  f"{stable} stable; ends: {br.ends[0]} / {br.ends[1]}\n")
+    out.write("bifurcations:\n")
+    for b in sweep.bifurcations:
+        extra = ""
+        if b.type == "node_focus":
+            extra = f" ({b.detail['from']} -> {b.detail['to']})"
+        elif b.type == "grazing":
+            extra = f" ({b.detail.get('kind')}, flight {b.detail.get('flight')})"
+        elif "defect" in b.detail:
+            extra = f" (defect {b.detail['defect']:.1e})"
+        eig = ", ".join(f"{lam.real:+.4f}{lam.imag:+.4f}i" for lam in b.orbit.eigenvalues)
+        out.write(f"  {b.type:16s} {args.param} = {b.value:.9g}{extra}  λ = {eig}\n")
+    return 0
