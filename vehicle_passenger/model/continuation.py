@@ -151,20 +151,21 @@ class ContinuationProblem:
     """
 
     def __init__(self, params: Parameters, parameter: str, sequence: ImpactSequence = PERIOD1,
-                 scale: float = 1.0):
+                 scale: float = 1.0, model_factory: Callable[[Parameters], Model] | None = None):
         if parameter not in params.as_dict():
             params.replace(**{parameter: 0.0})  # raises ParameterError naming it
         self.params = params
         self.parameter = parameter
         self.sequence = sequence
         self.scale = float(scale)
+        self.model_factory = model_factory or Model.from_parameters
         self._models: dict[float, Model] = {}
 
     def model(self, value: float) -> Model:
         value = float(value)
         model = self._models.get(value)
         if model is None:
-            model = Model.from_parameters(self.params.replace(**{self.parameter: value}))
+            model = self.model_factory(self.params.replace(**{self.parameter: value}))
             if len(self._models) > 16:
                 self._models.pop(next(iter(self._models)))
             self._models[value] = model
@@ -193,6 +194,18 @@ class ContinuationProblem:
 
     def defect(self, y: np.ndarray) -> dict | None:
         return orbit_defect(self.model(self.value(y)), self.sequence, y[:-1])
+
+    def split(self, y: np.ndarray) -> np.ndarray | None:
+        """For a doubled sequence (the walls repeated, N even): the difference between the two
+        halves of the orbit (zero on the doubled orbit of half the period), else None."""
+        seq = self.sequence
+        n = seq.impacts
+        if n % 2 or seq.periods % 2 or seq.walls[:n // 2] != seq.walls[n // 2:]:
+            return None
+        x = y[:-1]
+        half = x[n:].copy()
+        half[0::2] -= 0.5 * seq.periods * self.model(self.value(y)).parameters.period
+        return x[:n] - half
 
     def tests(self, y: np.ndarray) -> np.ndarray:
         return test_functions(sequence_map_jacobian(self.model(self.value(y)), self.sequence,
@@ -391,6 +404,11 @@ class _Tracer:
             return columns[id(y)]
 
         f = self.accept(y)
+        split0 = problem.split(y)
+        if split0 is not None and np.linalg.norm(split0) > 0:
+            split0 = split0 / np.linalg.norm(split0)
+        else:
+            split0 = None
         ds = min(opt.max_state_step, opt.max_step / scale) * 0.25
         while len(self.ys) < opt.max_points:
             ds_cap = opt.max_state_step
@@ -466,6 +484,10 @@ class _Tracer:
                     self.record_crossings(y, t, column, f, y_edge, s_edge, problem.tests(y_edge))
                     self.accept(y_edge)
                 return "range"
+            if split0 is not None and problem.split(y_new) @ split0 <= 0.0:
+                # The two halves of a doubled orbit have met: the branch is back at the period
+                # doubling it was born in (beyond lies the same orbit shifted by half its period).
+                return "period_doubling"
             new_orbit = problem.orbit(y_new)
             f_new = test_functions(new_orbit.jacobian)
             self.record_crossings(y, t, column, f, y_new, s_new, f_new)
@@ -507,20 +529,23 @@ def _initial_tangent(problem: ContinuationProblem, y: np.ndarray, direction: int
 
 def continue_branch(params: Parameters, parameter: str, orbit: PeriodicOrbit, start: float,
                     stop: float, *, max_step: float | None = None, direction: int = 0,
-                    options: ContinuationOptions | None = None) -> Branch:
+                    options: ContinuationOptions | None = None,
+                    model_factory: Callable[[Parameters], Model] | None = None) -> Branch:
     """Trace the branch through ``orbit`` (a solution at the value ``params.<parameter>``) over
     the range between ``start`` and ``stop``.
 
     ``direction`` +1 / -1: only towards increasing / decreasing parameter (initially); 0: both
     ways, joined into one branch in arclength order.  ``max_step`` defaults to 1/200 of the
-    range.
+    range.  ``model_factory`` builds the model from parameters (default
+    :meth:`.Model.from_parameters`; e.g. a variant of the model for a sensitivity study).
     """
     lo, hi = sorted((float(start), float(stop)))
     span = hi - lo
     if not span > 0:
         raise ParameterError([("stop", "must differ from start")])
     options = options or ContinuationOptions(max_step=max_step or span / 200.0)
-    problem = ContinuationProblem(params, parameter, orbit.sequence, scale=span)
+    problem = ContinuationProblem(params, parameter, orbit.sequence, scale=span,
+                                  model_factory=model_factory)
     value0 = float(getattr(params, parameter))
     y0 = np.append(orbit.unknowns, value0 / span)
     halves = []
@@ -542,22 +567,11 @@ def continue_branch(params: Parameters, parameter: str, orbit: PeriodicOrbit, st
     return Branch(parameter, orbit.sequence, points, tuple(bifs), ends)
 
 
-def continue_from(params: Parameters, parameter: str, y0: np.ndarray, tangent: np.ndarray,
-                  sequence: ImpactSequence, start: float, stop: float,
-                  options: ContinuationOptions | None = None) -> tuple[list, list, str]:
-    """Low-level: trace from ``y0 = (x, value/range)`` along ``tangent``; returns the
-    solutions, bifurcations and why it stopped."""
-    lo, hi = sorted((float(start), float(stop)))
-    options = options or ContinuationOptions(max_step=(hi - lo) / 200.0)
-    problem = ContinuationProblem(params, parameter, sequence, scale=hi - lo)
-    tracer = _Tracer(problem, lo, hi, options)
-    end = tracer.run(y0, tangent)
-    return tracer.ys, tracer.bifurcations, end
-
-
 def switch_period_doubling(params: Parameters, parameter: str, bifurcation: Bifurcation,
                            start: float, stop: float, *, max_step: float | None = None,
-                           step: float = 2e-3) -> Branch | None:
+                           step: float = 2e-3,
+                           model_factory: Callable[[Parameters], Model] | None = None
+                           ) -> Branch | None:
     """Branch switching at a period doubling onto the doubled orbit.
 
     At the period-doubling point the period-1 orbit, run twice, solves the equations of the
@@ -577,7 +591,8 @@ def switch_period_doubling(params: Parameters, parameter: str, bifurcation: Bifu
     x2 = np.concatenate([x1, x1])
     shift = orbit.sequence.periods * 2.0 * math.pi / orbit.omega
     x2[len(x1)::2] += shift
-    problem = ContinuationProblem(params, parameter, seq2, scale=span)
+    problem = ContinuationProblem(params, parameter, seq2, scale=span,
+                                  model_factory=model_factory)
     y_pd = np.append(x2, bifurcation.value / span)
     _, jac = problem.jacobian(y_pd)
     kernel = np.linalg.svd(jac[:, :-1])[2][-1]
@@ -626,7 +641,7 @@ class Sweep:
 
 
 def _on_branch(branch: Branch, orbit: PeriodicOrbit, value: float, params: Parameters,
-               tol: float = 1e-7) -> bool:
+               model_factory, tol: float = 1e-7) -> bool:
     """Whether ``orbit`` at ``value`` lies on ``branch`` (Newton at ``value`` from the nearest
     branch points converges to it)."""
     period = 2.0 * math.pi / orbit.omega
@@ -641,7 +656,7 @@ def _on_branch(branch: Branch, orbit: PeriodicOrbit, value: float, params: Param
     distance = np.abs(values - value) / span + dt + np.abs(v_i - orbit.velocity_i) / 10.0
     for k in np.argsort(distance)[:3]:
         near = branch.points[k].orbit
-        model = model or Model.from_parameters(params.replace(**{branch.parameter: value}))
+        model = model or model_factory(params.replace(**{branch.parameter: value}))
         x = near.unknowns
         x[0::2] += round((orbit.t_i - near.t_i) / period) * period
         found = newton_sequence(model, orbit.sequence, x)
@@ -656,7 +671,8 @@ def _on_branch(branch: Branch, orbit: PeriodicOrbit, value: float, params: Param
 
 def sweep_period1(params: Parameters, parameter: str, start: float, stop: float, num: int = 500,
                   *, seeds: int = 5, sequence: ImpactSequence = PERIOD1,
-                  seed_grid: tuple[int, int] = (12, 6)) -> Sweep:
+                  seed_grid: tuple[int, int] = (12, 6),
+                  model_factory: Callable[[Parameters], Model] | None = None) -> Sweep:
     """Follow every period-1 branch found in ``[start, stop]``.
 
     Seeds: the cold multi-start :func:`.periodic.find_period1_orbits` at ``seeds`` evenly
@@ -666,6 +682,7 @@ def sweep_period1(params: Parameters, parameter: str, start: float, stop: float,
     """
     from .periodic import find_period1_orbits
 
+    model_factory = model_factory or Model.from_parameters
     if sequence != PERIOD1 and sequence.walls != (1, 2):
         raise ParameterError([("sequence", "sweep_period1 seeds (1, 2) orbits only")])
     if num < 2:
@@ -677,12 +694,13 @@ def sweep_period1(params: Parameters, parameter: str, start: float, stop: float,
     branches: list[Branch] = []
     for value in np.linspace(lo, hi, max(seeds, 1)) if seeds > 1 else [0.5 * (lo + hi)]:
         seed_params = params.replace(**{parameter: float(value)})
-        model = Model.from_parameters(seed_params)
+        model = model_factory(seed_params)
         for found in find_period1_orbits(model, sequence.periods, n_phase=seed_grid[0],
                                          n_flight=seed_grid[1]):
             orbit = make_orbit(model, sequence, found.unknowns)
-            if any(_on_branch(br, orbit, float(value), params) for br in branches):
+            if any(_on_branch(br, orbit, float(value), params, model_factory)
+                   for br in branches):
                 continue
             branches.append(continue_branch(seed_params, parameter, orbit, lo, hi,
-                                            max_step=max_step))
+                                            max_step=max_step, model_factory=model_factory))
     return Sweep(parameter, lo, hi, tuple(branches))
