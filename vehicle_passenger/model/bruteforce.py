@@ -117,3 +117,30 @@ def brute_force_diagram(params: Parameters, parameter: str, values: Sequence[flo
                 else np.array([], dtype=int))
     contact = np.array([r[4] for r in results])
     return BruteForceDiagram(parameter, vals, phases, vels, wall_ids, contact, np.array(values))
+
+
+def followed_attractors(params: Parameters, parameter: str, values: Sequence[float], *,
+                        periods: int = 100, initial_state: tuple = PAPER_INITIAL_STATE,
+                        max_periods: int = 8) -> list[tuple[float, str | None]]:
+    """Sweep ``values`` in order carrying the final state of each simulation into the next (the
+    way a slowly changing parameter would), and name the periodic impact sequence the motion
+    has settled on at each value (``"1-2/1"``, ``"1-2-1-2/2"``…; None if not periodic within
+    ``max_periods`` ground periods).  Sweeping up and down shows hysteresis."""
+    from .sequences import sequence_from_impacts
+
+    t0, theta0, v0 = initial_state
+    out = []
+    state = None
+    for value in values:
+        p = params.replace(**{parameter: float(value)})
+        model = Model.from_parameters(p)
+        if state is None:
+            state = (t0, p.front_wall_angle if theta0 is None else theta0, v0)
+        result = simulate(model, *state, periods * p.period)
+        theta, theta_dot = result.final_state()
+        theta = min(max(theta, p.rear_wall_angle), p.front_wall_angle)
+        state = (result.t_end, theta, theta_dot)
+        recent = [i for i in result.impacts if i.time > result.t_end - 20 * p.period]
+        found = sequence_from_impacts(recent, p.period, max_periods=max_periods)
+        out.append((float(value), None if found is None else found[0].label))
+    return out
