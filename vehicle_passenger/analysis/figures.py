@@ -68,6 +68,7 @@ class BranchDiagram:
     sweep: Sweep
     doubled: list[Branch]
     brute: BruteForceDiagram | None
+    others: list[Branch] = field(default_factory=list)  #: other impact sequences
 
 
 def compute_branch_diagram(params: Parameters, parameter: str, start: float, stop: float, *,
@@ -85,6 +86,9 @@ def compute_branch_diagram(params: Parameters, parameter: str, start: float, sto
                                         max_step=(stop - start) / (num - 1))
             if br is not None:
                 doubled.append(br)
+    others: list[Branch] = []
+    if parameter == "amplitude":
+        others = _other_sequences(params, parameter, start, stop, num)
     brute = None
     if brute_num:
         values = np.linspace(start, stop, brute_num)
@@ -103,7 +107,28 @@ def compute_branch_diagram(params: Parameters, parameter: str, start: float, sto
         brute = brute_force_diagram(params, parameter, values, periods=periods,
                                     record_periods=record_periods, initial_state=starts,
                                     workers=workers, progress=progress)
-    return BranchDiagram(sweep, doubled, brute)
+    return BranchDiagram(sweep, doubled, brute, others)
+
+
+def _other_sequences(params, parameter, start, stop, num, n_seeds: int = 9) -> list[Branch]:
+    """Branches of the other periodic impact sequences the simulation settles on (from the
+    paper's initial state) at a few values, e.g. 1-2-2 and 1-1-2 in Fig. 2."""
+    from vehicle_passenger.model.continuation import _on_branch, continue_branch
+
+    found: list[Branch] = []
+    t0, _, v0 = PAPER_INITIAL_STATE
+    for value in np.linspace(start, stop, n_seeds + 2)[1:-1]:
+        p = params.replace(**{parameter: float(value)})
+        orbit = orbit_from_simulation(p, t0, p.front_wall_angle, v0)
+        if orbit is None or orbit.sequence.walls in ((1, 2), (1, 2, 1, 2)):
+            continue
+        if any(br.sequence == orbit.sequence and
+               _on_branch(br, orbit, float(value), params, Model.from_parameters)
+               for br in found):
+            continue
+        found.append(continue_branch(p, parameter, orbit, start, stop,
+                                     max_step=(stop - start) / (num - 1)))
+    return found
 
 
 def _segments(branch: Branch):
@@ -131,14 +156,15 @@ def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
         ax_p.plot(brute.values, brute.phases, ",", color="tab:gray", alpha=0.8)
         ax_p.plot(brute.values, brute.phases, ".", ms=1.0, color="tab:gray", label="simulation")
         ax_v.plot(brute.values, brute.velocities, ".", ms=1.0, color="tab:gray")
-    for branches, color in ((sweep.branches, "k"), (diagram.doubled, "tab:blue")):
+    for branches, color in ((sweep.branches, "k"), (diagram.doubled, "tab:blue"),
+                            (diagram.others, "tab:green")):
         for br in branches:
-            for stable, pts in _segments(br):
+            wall1 = [k for k, w in enumerate(br.sequence.walls) if w == 1]
+            for j, (stable, pts) in enumerate(_segments(br)):
                 style = "-" if stable else "--"
                 lw = 1.6 if stable else 0.9
                 vals = np.array([p.value for p in pts])
-                for k in range(1 if color == "k" else 2):  # period-2: both wall-1 impacts
-                    idx = 2 * k
+                for idx in wall1:  # every wall-1 impact of the orbit
                     ph = np.array([p.orbit.phases[idx] for p in pts])
                     ph_jump = np.abs(np.diff(ph)) > math.pi
                     ph = ph.copy()
@@ -146,6 +172,9 @@ def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
                     ax_p.plot(vals, ph, style, color=color, lw=lw)
                     ax_v.plot(vals, [p.orbit.velocities[idx] for p in pts], style, color=color,
                               lw=lw)
+                if color == "tab:green" and j == 0:
+                    ax_v.annotate(br.sequence.label, (vals[0], pts[0].orbit.velocities[0]),
+                                  fontsize=7, color=color)
                 for j in range(2):
                     ax_re.plot(vals, [p.orbit.eigenvalues[j].real for p in pts], style,
                                color=color, lw=lw)
@@ -164,6 +193,7 @@ def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
     ax_re.set_ylim(-2.0, 2.0)
     ax_im.set_ylim(-1.2, 1.2)
     ax_p.set_ylim(0, 2 * math.pi)
+    ax_p.set_xlim(sweep.start, sweep.stop)
     ax_p.set_ylabel("impact phase ωt_i mod 2π (rad)")
     ax_v.set_ylabel("velocity after wall-1 impact (rad/s)")
     ax_re.set_ylabel("Re λ")
@@ -173,8 +203,9 @@ def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
         ax.grid(alpha=0.3)
     for ax in axes[1]:
         ax.set_xlabel(_label(sweep.parameter))
-    fig.suptitle(title + "\nsolid: stable, dashed: unstable; black: period-1, blue: period-2; "
-                 "dots: simulation", fontsize=10)
+    fig.suptitle(title + "\nsolid: stable, dashed: unstable; black: period-1 (1-2), blue: "
+                 "period-2 (1-2-1-2), green: other sequences; grey dots: simulation",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -185,7 +216,8 @@ def branch_rows(diagram: BranchDiagram):
               "re_l1", "im_l1", "re_l2", "im_l2", "classification", "bifurcation"]
     rows = []
     for tag, branches in (("continuation", diagram.sweep.branches),
-                          ("continuation_doubled", diagram.doubled)):
+                          ("continuation_doubled", diagram.doubled),
+                          ("continuation_other_sequence", diagram.others)):
         for k, br in enumerate(branches):
             seq = "-".join(map(str, br.sequence.walls))
             for pt in br.points:
@@ -214,7 +246,8 @@ def _branch_figure(name, params, parameter, start, stop, title, out_dir, **kw):
     png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
     plot_branch_diagram(diagram, title, png)
     _write_csv(csv_path, *branch_rows(diagram))
-    bifs = diagram.sweep.bifurcations + [b for br in diagram.doubled for b in br.bifurcations]
+    bifs = diagram.sweep.bifurcations + [b for br in diagram.doubled + diagram.others
+                                         for b in br.bifurcations]
     summary = {"bifurcations": [{"type": b.type, "value": b.value,
                                  "sequence": list(b.orbit.sequence.walls),
                                  **({"to": b.detail["to"]} if "to" in b.detail else {})}

@@ -1,5 +1,7 @@
 """Recompute the paper's figures: ``fig2`` … ``fig11`` or ``all``.  Each writes ``figN.png``
 (laid out like the paper's figure) and ``figN.csv`` (the numbers behind it) into ``--out``.
+``table`` prints the Section 4 critical values beside the paper's (markdown; with the
+half-wheelbase b of the parameters and b = 1.0, 1.2, and Eq. (A.1)'s M g static sag).
 
 Figs. 2-4: continuation branches (solid stable, dashed unstable) with brute-force simulation
 dots and the bifurcation values; Fig. 5: stability regions in the (amplitude, seat_damping)
@@ -21,7 +23,8 @@ NAMES = [f"fig{k}" for k in range(2, 12)]
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("figure", choices=NAMES + ["all"], help="which figure")
+    parser.add_argument("figure", choices=NAMES + ["all", "table"],
+                        help="which figure (or the critical-value table)")
     parser.add_argument("--out", default="out/figures", metavar="DIR",
                         help="output directory (default out/figures)")
     parser.add_argument("--num", type=int, default=500,
@@ -42,6 +45,8 @@ def run(args) -> int:
         raise ParameterError([("--num/--workers/--record", "need num >= 2, workers >= 1, "
                                "0 < record <= periods")])
     params, _ = parameters_from_args(args)
+    if args.figure == "table":
+        return _table(params, args)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = NAMES if args.figure == "all" else [args.figure]
@@ -58,4 +63,23 @@ def run(args) -> int:
             print(f"{name}: {result.png} {result.csv} ({seconds:.1f} s)", file=sys.stdout)
     if args.json:
         print_json({"figures": done})
+    return 0
+
+
+def _table(params, args) -> int:
+    from vehicle_passenger.analysis.critical import (chassis_weight_only_model, critical_values,
+                                                     markdown_table)
+
+    b = params.half_wheelbase
+    main = f"b = {b:g}"
+    columns = {main: critical_values(params)}
+    for other in (1.0, 1.2):
+        if abs(other - b) > 1e-12:
+            columns[f"b = {other:g}"] = critical_values(params.replace(half_wheelbase=other))
+    columns[f"b = {b:g}, M g in (A.1)"] = critical_values(params, chassis_weight_only_model)
+    if args.json:
+        print_json({name: [{"group": g, "name": n, "value": v} for (g, n), v in col.items()]
+                    for name, col in columns.items()})
+    else:
+        print(markdown_table(columns, main))
     return 0
