@@ -55,7 +55,7 @@ def run(args) -> int:
         t0 = time.perf_counter()
         result = FIGURES[name](params, out_dir, num=args.num, brute_num=args.num,
                                periods=args.periods, record_periods=args.record,
-                               workers=args.workers, progress=not args.json)
+                               workers=args.workers, progress=True)
         seconds = time.perf_counter() - t0
         done.append({"figure": name, "png": str(result.png), "csv": str(result.csv),
                      "seconds": seconds, **result.summary})

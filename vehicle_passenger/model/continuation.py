@@ -267,20 +267,19 @@ def _correct_fixed(problem: ContinuationProblem, y_guess: np.ndarray, tolerance:
         return None
     seq = problem.sequence
     x = y_guess[:-1].copy()
-    for it in range(1, max_iter + 1):
+    for it in range(max_iter + 1):
         res, jac = sequence_residual(model, seq, x)
         if not np.all(np.isfinite(res)):
             return None
+        if np.max(np.abs(res)) < tolerance:
+            return np.append(x, y_guess[-1]), it
+        if it == max_iter:
+            break
         try:
             dx = np.linalg.solve(jac, -res)
         except np.linalg.LinAlgError:
             return None
         x = x + dx
-        if np.max(np.abs(dx)) < 1e-10 or (np.max(np.abs(res)) < tolerance and
-                                         np.max(np.abs(dx)) < 1e-8):
-            res = sequence_residual(model, seq, x)[0]
-            if np.max(np.abs(res)) < tolerance * 10:
-                return np.append(x, y_guess[-1]), it
     return None
 
 
@@ -404,6 +403,7 @@ class _Tracer:
             return columns[id(y)]
 
         f = self.accept(y)
+        history: list[np.ndarray] = []  # the points before y, for the quadratic predictor
         split0 = problem.split(y)
         if split0 is not None and np.linalg.norm(split0) > 0:
             split0 = split0 / np.linalg.norm(split0)
@@ -415,7 +415,7 @@ class _Tracer:
             if abs(t[-1]) > 0:
                 ds_cap = min(ds_cap, opt.max_step / (scale * abs(t[-1])))
             ds = min(ds, ds_cap)
-            y_pred = y + ds * t
+            y_pred = _predict(history, y, t, ds)
             value_pred = problem.value(y_pred)
             if abs(t[-1]) >= GRAPH_SLOPE and not (self.lo <= value_pred <= self.hi):
                 # The step leaves the range where the branch is a graph over the parameter:
@@ -494,11 +494,28 @@ class _Tracer:
             # Secant predictor: the chord between the last two points, normalised (as good as
             # the Jacobian's null vector for these steps, and it needs no model at value + h).
             t = (y_new - y) / np.linalg.norm(y_new - y)
+            history = [*history[-1:], y]
             y, f = y_new, f_new
             self.ys.append(y)
             self.orbits.append(new_orbit)
-            ds = ds * (1.5 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6)
+            ds = ds * (1.5 if iterations <= 2 else 1.0 if iterations <= 4 else 0.6)
         return "max_points"
+
+
+def _predict(history: list[np.ndarray], y: np.ndarray, t: np.ndarray, ds: float) -> np.ndarray:
+    """Predictor: the quadratic through the last three points in chord length, extrapolated by
+    ``ds`` (error O(ds³)); the tangent step ``y + ds t`` when there are fewer points."""
+    if len(history) < 2:
+        return y + ds * t
+    y0, y1 = history[-2], history[-1]
+    h1, h2 = float(np.linalg.norm(y1 - y0)), float(np.linalg.norm(y - y1))
+    if min(h1, h2) < 1e-12:
+        return y + ds * t
+    s0, s1, s2 = -(h1 + h2), -h2, 0.0
+    w0 = (ds - s1) * (ds - s2) / ((s0 - s1) * (s0 - s2))
+    w1 = (ds - s0) * (ds - s2) / ((s1 - s0) * (s1 - s2))
+    w2 = (ds - s0) * (ds - s1) / ((s2 - s0) * (s2 - s1))
+    return w0 * y0 + w1 * y1 + w2 * y
 
 
 def _grazing_detail(defect: dict, orbit: PeriodicOrbit) -> dict:
