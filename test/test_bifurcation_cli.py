@@ -77,3 +77,27 @@ def test_reproduce_writes_png_and_csv(figure, tmp_path, capsys):
     with open(tmp_path / f"{figure}.csv") as fh:
         rows = list(csv.reader(fh))
     assert len(rows) > 100 and all(len(r) == len(rows[0]) for r in rows)
+
+
+def test_sweep_other_sequence_and_doublings(capsys):
+    code, out, err = run_command("sweep", ["--param", "amplitude", "--start", "0.5", "--stop",
+                                           "0.9", "--num", "120", "--sequence", "1,1,2",
+                                           "--json"], capsys)
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["branches"] and all(br["sequence"] == [1, 1, 2] for br in doc["branches"])
+    assert "saddle_node" in {b["type"] for b in doc["bifurcations"]}
+    code, out, err = run_command("sweep", ["--param", "amplitude", "--start", "0.4", "--stop",
+                                           "0.5", "--num", "100", "--doubling", "--json"],
+                                 capsys)
+    doc = json.loads(out)
+    pds = sorted(b["value"] for b in doc["bifurcations"] if b["type"] == "period_doubling")
+    # the cascade: period-1 -> 2 -> 4 -> 8, each doubling closer to the last
+    assert len(pds) >= 3 and pds[2] - pds[1] < pds[1] - pds[0]
+    assert {tuple(br["sequence"]) for br in doc["branches"]} >= {(1, 2), (1, 2, 1, 2)}
+
+
+def test_sweep_rejects_bad_sequence(capsys):
+    code, out, err = run_command("sweep", ["--param", "amplitude", "--start", "0", "--stop", "1",
+                                           "--sequence", "1,3"], capsys)
+    assert code == 2 and out == "" and "--sequence" in err

@@ -721,3 +721,57 @@ def sweep_period1(params: Parameters, parameter: str, start: float, stop: float,
             branches.append(continue_branch(seed_params, parameter, orbit, lo, hi,
                                             max_step=max_step, model_factory=model_factory))
     return Sweep(parameter, lo, hi, tuple(branches))
+
+
+def sweep_sequence(params: Parameters, parameter: str, start: float, stop: float,
+                   num: int = 500, *, sequence: ImpactSequence, seeds: int = 9,
+                   initial_state: tuple[float, float | None, float] = (0.7936, None, -5.2655),
+                   model_factory: Callable[[Parameters], Model] | None = None) -> Sweep:
+    """Follow every branch of orbits with impact ``sequence`` that a simulation settles on.
+
+    Seeds: at ``seeds`` evenly spaced values the motion from ``initial_state`` (Θ0 None: on
+    wall 1) is simulated past transients (:func:`.sequences.orbit_from_simulation`); each orbit
+    with this sequence not on an already traced branch is continued both ways.
+    """
+    from .sequences import orbit_from_simulation
+
+    factory = model_factory or Model.from_parameters
+    lo, hi = sorted((float(start), float(stop)))
+    max_step = (hi - lo) / (num - 1)
+    branches: list[Branch] = []
+    t0, theta0, v0 = initial_state
+    for value in np.linspace(lo, hi, max(seeds, 1)):
+        p = params.replace(**{parameter: float(value)})
+        model = factory(p)
+        orbit = orbit_from_simulation(model, t0, p.front_wall_angle if theta0 is None else theta0,
+                                      v0)
+        if orbit is None or orbit.sequence != sequence:
+            continue
+        if any(_on_branch(br, orbit, float(value), params, factory) for br in branches):
+            continue
+        branches.append(continue_branch(p, parameter, orbit, lo, hi, max_step=max_step,
+                                        model_factory=factory))
+    return Sweep(parameter, lo, hi, tuple(branches))
+
+
+def with_period_doublings(sweep: Sweep, params: Parameters, num: int = 500,
+                          model_factory: Callable[[Parameters], Model] | None = None) -> Sweep:
+    """``sweep`` plus the branches born at each of its period doublings (branch switching,
+    :func:`switch_period_doubling`), recursively for one more doubling."""
+    branches = list(sweep.branches)
+    max_step = (sweep.stop - sweep.start) / (num - 1)
+    frontier = list(sweep.branches)
+    for _ in range(2):
+        born = []
+        for br in frontier:
+            for b in br.bifurcations:
+                if b.type != "period_doubling" or b.orbit is None:
+                    continue
+                new = switch_period_doubling(params, sweep.parameter, b, sweep.start,
+                                             sweep.stop, max_step=max_step,
+                                             model_factory=model_factory)
+                if new is not None:
+                    born.append(new)
+        branches.extend(born)
+        frontier = born
+    return Sweep(sweep.parameter, sweep.start, sweep.stop, tuple(branches))
