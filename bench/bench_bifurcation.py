@@ -26,6 +26,29 @@ from vehicle_passenger.model.parameters import load_parameters  # noqa: E402
 from vehicle_passenger.model.periodic import find_period1_orbits  # noqa: E402
 
 
+def _busy(n: int) -> int:
+    total = 0
+    for k in range(n):
+        total += k * k % 7
+    return total
+
+
+def machine_parallelism(n: int = 3_000_000) -> float:
+    """How many cores this run really gets: time of one busy loop in each of 2 processes over
+    the time of one loop alone (2.0 on an idle 2-core machine)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    t0 = time.perf_counter()
+    _busy(n)
+    single = time.perf_counter() - t0
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        list(pool.map(_busy, [10], chunksize=1))  # start the workers
+        t0 = time.perf_counter()
+        list(pool.map(_busy, [n, n]))
+        pair = time.perf_counter() - t0
+    return 2.0 * single / pair
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller baselines")
@@ -37,7 +60,10 @@ def main(argv=None) -> int:
     if args.quick:
         args.cold, args.serial = 25, 50
     params = load_parameters().replace(seat_damping=0.0)
-    print(f"cpus: {os.cpu_count()}")
+    print(f"cpus: {os.cpu_count()}, load average before: {os.getloadavg()[0]:.2f} "
+          "(other processes on the machine slow both the measurement and the baseline)")
+    sweep_period1(params, "amplitude", 0.0, 1.0, 20)  # warm-up: imports, first-call costs
+    print(f"cores effectively available to two processes now: {machine_parallelism():.2f}")
 
     t0 = time.perf_counter()
     sweep = sweep_period1(params, "amplitude", 0.0, 1.0, 500)
