@@ -393,10 +393,10 @@ def _phase_planes(name, params, amplitudes, title, out_dir):
         ax.axvline(p.rear_wall_angle, color="tab:red", lw=0.6)
         seq = "-".join(map(str, orbit.sequence.walls)) + f"/{orbit.sequence.periods}" \
             if orbit else "?"
-        ax.set_title(f"({tag}) A = {a:g} m, t0 = {start[0]:.4f} s, Θ̇0 = {start[2]:.4f} rad/s, "
+        ax.set_title(f"({tag}) A = {a:g} m, t0 = {start[0]:.4f} s, dΘ/dt(t0) = {start[2]:.4f} rad/s, "
                      f"sequence {seq}", loc="left", fontsize=8)
         ax.set_xlabel("Θ (rad)")
-        ax.set_ylabel("Θ̇ (rad/s)")
+        ax.set_ylabel("dΘ/dt (rad/s)")
         ax.grid(alpha=0.3)
         summary[str(a)] = {"t0": start[0], "velocity0": start[2], "sequence": seq,
                            "classification": orbit.classification if orbit else None}
@@ -432,7 +432,7 @@ def _time_history(name, params, amplitude, out_dir, number):
     td[1:][np.abs(np.diff(theta_dot)) > 1.0] = np.nan
     ax2.plot(times, td, "k-", lw=1.0)
     ax1.set_ylabel("Θ = θ - ψ (rad)")
-    ax2.set_ylabel("Θ̇ (rad/s)")
+    ax2.set_ylabel("dΘ/dt (rad/s)")
     ax2.set_xlabel("t (s)")
     ax1.set_title("(a)", loc="left")
     ax2.set_title("(b)", loc="left")
@@ -440,7 +440,7 @@ def _time_history(name, params, amplitude, out_dir, number):
         ax.grid(alpha=0.3)
     seq = "-".join(map(str, orbit.sequence.walls)) + f"/{orbit.sequence.periods}" if orbit else "?"
     fig.suptitle(f"Fig. {number}: C3 = 0, A = {amplitude:g} m, t0 = {start[0]:.4f} s, "
-                 f"Θ0 = {start[1]:.4f} rad, Θ̇0 = {start[2]:.4f} rad/s (sequence {seq})",
+                 f"Θ0 = {start[1]:.4f} rad, dΘ/dt(t0) = {start[2]:.4f} rad/s (sequence {seq})",
                  fontsize=10)
     fig.tight_layout()
     png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
