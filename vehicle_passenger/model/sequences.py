@@ -144,7 +144,6 @@ def orbit_defect(model: Model, seq: ImpactSequence, x: Sequence[float],
     has ``kind`` ("zero_velocity", "order", "grazing"), the flight index, and for a grazing the
     wall touched first and when.
     """
-    n = seq.impacts
     for k, (t_a, th_a, v_a, t_b, wall_b) in enumerate(_flight_endpoints(model, seq, x)):
         wall_a = seq.walls[k]
         away = v_a < 0.0 if wall_a == FRONT_WALL else v_a > 0.0
@@ -158,7 +157,6 @@ def orbit_defect(model: Model, seq: ImpactSequence, x: Sequence[float],
                     "expected_time": float(t_b),
                     "hit_wall": None if hit is None else hit[1],
                     "hit_time": None if hit is None else float(hit[0])}
-    del n
     return None
 
 
@@ -254,7 +252,6 @@ def newton_sequence(model: Model, seq: ImpactSequence, x, *, tol: float = 1e-12,
 def make_orbit(model: Model, seq: ImpactSequence, x, residual: float | None = None
                ) -> PeriodicOrbit:
     """The :class:`PeriodicOrbit` at a solution ``x`` (times shifted so that t_0 ∈ [0, T))."""
-    p = model.passenger
     period = model.parameters.period
     x = np.array(x, dtype=float)
     x[0::2] -= math.floor(x[0] / period) * period
@@ -266,7 +263,6 @@ def make_orbit(model: Model, seq: ImpactSequence, x, residual: float | None = No
         before.append(float(model.flight(t_a, th_a, v_a).state(t_b)[1]))
     before = before[-1:] + before[:-1]  # velocity before impact k arrives on flight k - 1
     jac_t = ((float(jac[0, 0]), float(jac[0, 1])), (float(jac[1, 0]), float(jac[1, 1])))
-    del p
     return PeriodicOrbit(seq, tuple(float(t) for t in x[0::2]),
                          tuple(float(v) for v in x[1::2]), tuple(before),
                          model.parameters.omega, jac_t, eigenvalues_2x2(jac_t), residual)
