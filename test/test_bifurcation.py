@@ -276,3 +276,32 @@ def test_map_determinant_obeys_liouville(amplitude, seat_damping):
         -seat_damping / (params.passenger_mass * params.bar_length ** 2)
         * orbit.sequence.periods * params.period)
     assert abs(np.linalg.det(dp) - expected) < 1e-9 * max(1.0, np.max(np.abs(dp)))
+
+
+@pytest.mark.parametrize("parameter, fixed, values", [
+    ("amplitude", {"seat_damping": 0.0}, [0.08, 0.12, 0.18, 0.3, 0.43]),
+    ("amplitude", {"seat_damping": 100.0}, [0.28, 0.35, 0.45, 0.52, 0.7]),
+    ("seat_damping", {"amplitude": 0.4}, [20.0, 80.0, 120.0, 165.0]),
+])
+def test_brute_force_on_stable_branches_of_each_sweep(parameter, fixed, values):
+    """Figs. 2-4: wherever continuation says the period-1 orbit is stable, the simulation
+    started off it (1e-3 s, 1e-2 rad/s) settles on it to 1e-6 in phase and velocity."""
+    params = PAPER.replace(**fixed)
+    lo, hi = (0.0, 1.0) if parameter == "amplitude" else (0.0, 200.0)
+    sweep = sweep_period1(params, parameter, lo, hi, 200)
+    orbits = []
+    for value in values:
+        stable = [pt for br in sweep.branches for pt in br.points if pt.orbit.is_stable]
+        near = min(stable, key=lambda pt: abs(pt.value - value))
+        assert abs(near.value - value) < 0.01 * (hi - lo)
+        orbit = solve_sequence(params.replace(**{parameter: value}), PERIOD1, near.orbit)
+        assert orbit is not None and orbit.is_stable
+        orbits.append(orbit)
+    starts = [(o.t_i + 1e-3, params.front_wall_angle, o.velocity_i + 1e-2) for o in orbits]
+    diagram = brute_force_diagram(params, parameter, values, periods=200, record_periods=10,
+                                  workers=2, initial_state=starts)
+    for value, orbit in zip(values, orbits):
+        phases, velocities = diagram.at(value)
+        assert phases.size == 10
+        assert np.max(np.abs(np.angle(np.exp(1j * (phases - orbit.phase_i))))) < 1e-6
+        assert np.max(np.abs(velocities - orbit.velocity_i)) < 1e-6

@@ -433,7 +433,10 @@ class _Tracer:
                     self.ys.append(y_edge)
                     self.orbits.append(orbit_edge)
                     return "range"
-                ds = 0.9 * s_edge  # a grazing or a failure just before the edge: go closer
+                # A grazing or a failure just before the edge: go closer (ds strictly shrinks).
+                ds = min(0.9 * s_edge, 0.5 * ds)
+                if ds < opt.min_step:
+                    return "corrector_failed"
                 continue
             found = None
             if abs(t[-1]) >= GRAPH_SLOPE:
