@@ -305,3 +305,19 @@ def test_brute_force_on_stable_branches_of_each_sweep(parameter, fixed, values):
         assert phases.size == 10
         assert np.max(np.abs(np.angle(np.exp(1j * (phases - orbit.phase_i))))) < 1e-6
         assert np.max(np.abs(velocities - orbit.velocity_i)) < 1e-6
+
+
+def test_continuation_in_speed_matches_cold_multistart():
+    """Any parameter: continuation in the vehicle speed (which also changes the period T);
+    branch points are the orbits an independent cold multi-start finds at those speeds."""
+    sweep = sweep_period1(PAPER, "speed", 8.0, 12.0, 100)
+    assert sweep.branches
+    for b in sweep.bifurcations:
+        if b.type != "grazing":
+            assert defining_defect(b.type, b.orbit.eigenvalues) < 1e-6
+    branch = max(sweep.branches, key=lambda br: len(br.points))
+    for pt in branch.points[:: max(1, len(branch.points) // 4)]:
+        cold = find_period1_orbits(PAPER.replace(speed=pt.value))
+        period = PAPER.replace(speed=pt.value).period
+        assert any(abs(math.remainder(o.t_i - pt.orbit.t_i, period)) < 1e-8 and
+                   abs(o.velocity_i - pt.orbit.velocity_i) < 1e-8 for o in cold)
