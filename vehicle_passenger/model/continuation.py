@@ -185,7 +185,12 @@ class ContinuationProblem:
         res, jac_x = sequence_residual(self.model(value), self.sequence, y[:-1])
         if column is None:
             h = 1e-7 * max(1.0, abs(value), abs(self.scale))
-            plus = sequence_residual(self.model(value + h), self.sequence, y[:-1])[0]
+            try:
+                model = self.model(value + h)
+            except ParameterError:  # at the upper limit of the parameter: backward difference
+                h = -h
+                model = self.model(value + h)
+            plus = sequence_residual(model, self.sequence, y[:-1])[0]
             column = (plus - res) / h * self.scale
         return res, np.column_stack([jac_x, column])
 
@@ -232,7 +237,10 @@ def _correct(problem: ContinuationProblem, y_guess: np.ndarray, normal: np.ndarr
     column changes little over a step)."""
     y = y_guess.copy()
     if column is None:
-        column = problem.jacobian(y)[1][:, -1]
+        try:
+            column = problem.jacobian(y)[1][:, -1]
+        except ParameterError:
+            return None
     for it in range(1, max_iter + 1):
         try:
             res, jac = problem.jacobian(y, column)
