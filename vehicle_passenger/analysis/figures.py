@@ -273,78 +273,97 @@ def fig4(params: Parameters, out_dir, **kw) -> FigureResult:
 # -- Fig. 5 -----------------------------------------------------------------------------------
 
 _CLASS_CODE = {"none": 0, "unstable": 1, "stable_node": 2, "stable_focus": 3}
+_CMAP_COLORS = ["white", "#d9d9d9", "#6baed6", "#fd8d3c"]
+_CODE_LABELS = ["no period-1 orbit", "unstable only", "stable node", "stable focus"]
+
+
+def stability_line(params: Parameters, parameter: str, values: np.ndarray, num: int = 200):
+    """Code per value of ``parameter``: 0 no period-1 orbit, 1 only unstable ones, 2 a stable
+    node, 3 a stable focus (from continuation), and the sweep used."""
+    lo, hi = float(values.min()), float(values.max())
+    step = (hi - lo) / (num - 1)
+    sweep = sweep_period1(params, parameter, lo, hi, num)
+    codes = np.zeros(len(values), dtype=int)
+    pts = [(pt.value, pt.orbit) for br in sweep.branches for pt in br.points]
+    if pts:
+        vals = np.array([v for v, _ in pts])
+        orbits = [o for _, o in pts]
+        for j, a in enumerate(values):
+            near = [orbits[k] for k in np.flatnonzero(np.abs(vals - a) <= 1.01 * step)]
+            stable = [o for o in near if o.is_stable]
+            if stable:
+                codes[j] = _CLASS_CODE[stable[0].classification]
+            elif near:
+                codes[j] = 1
+    return codes, sweep
 
 
 def stability_map(params: Parameters, amplitudes: np.ndarray, dampings: np.ndarray,
                   num: int = 200) -> np.ndarray:
-    """Code per (damping, amplitude): 0 no period-1 orbit, 1 only unstable ones, 2 a stable
-    node, 3 a stable focus (from continuation in the amplitude at each damping)."""
-    codes = np.zeros((len(dampings), len(amplitudes)), dtype=int)
-    lo, hi = float(amplitudes.min()), float(amplitudes.max())
-    step = (hi - lo) / (num - 1)
-    for i, c3 in enumerate(dampings):
-        sweep = sweep_period1(params.replace(seat_damping=float(c3)), "amplitude", lo, hi, num,
-                              seeds=5)
-        pts = [(pt.value, pt.orbit) for br in sweep.branches for pt in br.points]
-        if not pts:
-            continue
-        vals = np.array([v for v, _ in pts])
-        for j, a in enumerate(amplitudes):
-            near = [o for v, o in zip(vals, (o for _, o in pts)) if abs(v - a) <= 1.01 * step]
-            stable = [o for o in near if o.is_stable]
-            if stable:
-                codes[i, j] = _CLASS_CODE[stable[0].classification]
-            elif near:
-                codes[i, j] = 1
-    return codes
+    """:func:`stability_line` along the amplitude for every seat damping (rows)."""
+    return np.array([stability_line(params.replace(seat_damping=float(c3)), "amplitude",
+                                    amplitudes, num)[0] for c3 in dampings])
+
+
+def _strip(ax, values, codes, sweep, cmap, xlabel, title):
+    ax.pcolormesh(values, [0, 1], np.vstack([codes, codes]), cmap=cmap, vmin=-0.5, vmax=3.5,
+                  shading="nearest")
+    for b in sweep.bifurcations:
+        if b.type in ("saddle_node", "period_doubling", "node_focus"):
+            color, t = STYLE[b.type]
+            ax.axvline(b.value, color=color, lw=1.0)
+            ax.annotate(f"{t} {b.value:.4g}", (b.value, 0.95), fontsize=6, rotation=90,
+                        va="top", color=color)
+    ax.set_yticks([])
+    ax.set_xlabel(xlabel)
+    ax.set_title(title, loc="left", fontsize=9)
 
 
 def fig5(params: Parameters, out_dir, *, n_amplitude: int = 201, n_damping: int = 41,
          **_) -> FigureResult:
+    """The paper's panels (a) along C3 at A = 0.4 m, (b)-(d) along A at C3 = 0, 100, 130, and
+    the stability map over the (A, C3) plane they are cuts of."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
     out_dir = Path(out_dir)
     amplitudes = np.linspace(0.0, 1.0, n_amplitude)
     dampings = np.linspace(0.0, 200.0, n_damping)
     codes = stability_map(params, amplitudes, dampings)
-    from matplotlib.colors import ListedColormap
-    cmap = ListedColormap(["white", "#d9d9d9", "#6baed6", "#fd8d3c"])
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    ax = axes[0, 0]
+    cmap = ListedColormap(_CMAP_COLORS)
+    fig = plt.figure(figsize=(11, 11))
+    grid = fig.add_gridspec(3, 2, height_ratios=[1.6, 1, 1])
+    ax = fig.add_subplot(grid[0, :])
     ax.pcolormesh(amplitudes, dampings, codes, cmap=cmap, vmin=-0.5, vmax=3.5, shading="nearest")
     ax.axvline(0.4, color="k", lw=0.6, ls=":")
+    for c3 in (100.0, 130.0):
+        ax.axhline(c3, color="k", lw=0.6, ls=":")
     ax.set_xlabel("A (m)")
     ax.set_ylabel("C3 (N m s/rad)")
-    ax.set_title("(a) stability of the period-1 orbit; dotted: A = 0.4 m (Fig. 4)", loc="left",
-                 fontsize=9)
-    from matplotlib.patches import Patch
-    ax.legend(handles=[Patch(color=c, label=l) for c, l in
-                       zip(cmap.colors, ["no period-1 orbit", "unstable only", "stable node",
-                                         "stable focus"])], fontsize=7, loc="upper left")
-    rows = [[float(c3), float(a), int(codes[i, j])] for i, c3 in enumerate(dampings)
+    ax.set_title("stability of the period-1 orbit over (A, C3); dotted: the cuts (a)-(d)",
+                 loc="left", fontsize=9)
+    ax.legend(handles=[Patch(color=c, label=l) for c, l in zip(_CMAP_COLORS, _CODE_LABELS)],
+              fontsize=7, loc="upper left")
+    rows = [["map", float(c3), float(a), int(codes[i, j])] for i, c3 in enumerate(dampings)
             for j, a in enumerate(amplitudes)]
-    for ax, c3, tag in zip((axes[0, 1], axes[1, 0], axes[1, 1]), (0.0, 100.0, 130.0), "bcd"):
-        i = int(np.argmin(np.abs(dampings - c3)))
-        if abs(dampings[i] - c3) > 1e-9:
-            line = stability_map(params, amplitudes, np.array([c3]))[0]
-        else:
-            line = codes[i]
-        ax.pcolormesh(amplitudes, [0, 1], np.vstack([line, line]), cmap=cmap, vmin=-0.5,
-                      vmax=3.5, shading="nearest")
-        sweep = sweep_period1(params.replace(seat_damping=c3), "amplitude", 0.0, 1.0, 300)
-        for b in sweep.bifurcations:
-            if b.type in ("saddle_node", "period_doubling", "node_focus"):
-                color, t = STYLE[b.type]
-                ax.axvline(b.value, color=color, lw=1.0)
-                ax.annotate(f"{t} {b.value:.4f}", (b.value, 0.95), fontsize=6, rotation=90,
-                            va="top", color=color)
-        ax.set_yticks([])
-        ax.set_xlabel("A (m)")
-        ax.set_title(f"({tag}) C3 = {c3:g} N m s/rad", loc="left", fontsize=9)
+    line_c3 = np.linspace(0.0, 200.0, 401)
+    codes_a, sweep_a = stability_line(params.replace(amplitude=0.4), "seat_damping", line_c3)
+    _strip(fig.add_subplot(grid[1, 0]), line_c3, codes_a, sweep_a, cmap, "C3 (N m s/rad)",
+           "(a) A = 0.4 m")
+    rows += [["A=0.4", float(c3), 0.4, int(c)] for c3, c in zip(line_c3, codes_a)]
+    for cell, c3, tag in ((grid[1, 1], 0.0, "b"), (grid[2, 0], 100.0, "c"),
+                          (grid[2, 1], 130.0, "d")):
+        line, sweep = stability_line(params.replace(seat_damping=c3), "amplitude", amplitudes,
+                                     300)
+        _strip(fig.add_subplot(cell), amplitudes, line, sweep, cmap, "A (m)",
+               f"({tag}) C3 = {c3:g} N m s/rad")
+        rows += [[f"C3={c3:g}", c3, float(a), int(c)] for a, c in zip(amplitudes, line)]
     fig.suptitle("Fig. 5: stability conditions of the period-1 impact motion", fontsize=10)
     fig.tight_layout()
     png, csv_path = out_dir / "fig5.png", out_dir / "fig5.csv"
-    fig.savefig(png, dpi=110)
+    fig.savefig(png, dpi=100)
     plt.close(fig)
-    _write_csv(csv_path, ["seat_damping", "amplitude",
+    _write_csv(csv_path, ["panel", "seat_damping", "amplitude",
                           "code(0 none,1 unstable,2 stable node,3 stable focus)"], rows)
     return FigureResult("fig5", png, csv_path, {})
 
