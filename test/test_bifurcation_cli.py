@@ -101,3 +101,20 @@ def test_sweep_rejects_bad_sequence(capsys):
     code, out, err = run_command("sweep", ["--param", "amplitude", "--start", "0", "--stop", "1",
                                            "--sequence", "1,3"], capsys)
     assert code == 2 and out == "" and "--sequence" in err
+
+
+def test_stability_line_follows_the_located_bifurcations():
+    """Fig. 5 strips: no orbit below the saddle-node, stable node/focus until the period
+    doubling, only unstable orbits beyond the second branch's period doubling."""
+    import numpy as np
+
+    from vehicle_passenger.analysis.figures import stability_line
+    from vehicle_passenger.model.parameters import load_parameters
+
+    values = np.linspace(0.0, 1.0, 101)
+    codes, sweep = stability_line(load_parameters(), "amplitude", values, 200)
+    sn = min(b.value for b in sweep.bifurcations if b.type == "saddle_node")
+    pd = min(b.value for b in sweep.bifurcations if b.type == "period_doubling")
+    assert np.all(codes[values < sn - 0.01] == 0)
+    assert np.all(np.isin(codes[(values > sn + 0.01) & (values < pd - 0.01)], (2, 3)))
+    assert np.all(codes[values > 0.6] == 1)
