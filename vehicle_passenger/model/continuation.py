@@ -4,10 +4,14 @@ location of their bifurcations (Sec. 3 after Eq. 35; Figs. 2-5).
 A branch is a curve of solutions ``y = (x, λ/s)`` of the multiple-shooting equations of
 :mod:`.sequences` (the paper's Eq. 32 for the period-1 orbit) where ``λ`` is any one parameter
 (``amplitude``, ``seat_damping``, ``speed``, …) and ``s`` the width of the requested range (so
-that the arclength weighs the parameter like the state).  Predictor: the unit tangent; corrector:
-Newton on the equations plus the hyperplane orthogonal to the tangent (Keller's
-pseudo-arclength), so folds are passed and stable and unstable parts are traced alike.
-``∂R/∂x`` is analytic, ``∂R/∂λ`` a central difference.
+that the arclength weighs the parameter like the state).  Predictor: the quadratic through the
+last three points (the null vector of ``[∂R/∂x, ∂R/∂λ]`` at the start); corrector: Newton on
+the equations plus the hyperplane orthogonal to the secant (Keller's pseudo-arclength) near
+folds, and at fixed parameter where the branch is a graph over it (tangent component ≥
+:data:`GRAPH_SLOPE`: one model per point), so folds are passed and stable and unstable parts
+are traced alike.  ``∂R/∂x`` is analytic, ``∂R/∂λ`` a forward difference (chord: reused in the
+corrector's iterations).  Also a period-doubling branch switch, and sweeps collecting every
+branch in a range (:func:`sweep_period1`, :func:`sweep_sequence`).
 
 Along the branch the Jacobian DP of the Poincaré map (2×2, trace τ, determinant δ) gives four
 test functions, whose sign changes are located by regula falsi (Illinois) in the arclength to
