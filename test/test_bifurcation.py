@@ -321,3 +321,13 @@ def test_continuation_in_speed_matches_cold_multistart():
         period = PAPER.replace(speed=pt.value).period
         assert any(abs(math.remainder(o.t_i - pt.orbit.t_i, period)) < 1e-8 and
                    abs(o.velocity_i - pt.orbit.velocity_i) < 1e-8 for o in cold)
+
+
+def test_sweep_traces_each_branch_once(sweep_c3_0):
+    """At C3 = 0 the cold multi-start at A = 0.51 finds four period-1 orbits; they lie on two
+    branches (each with a fold), and the sweep traces each branch once."""
+    assert len(find_period1_orbits(PAPER.replace(amplitude=0.51))) == 4
+    assert len(sweep_c3_0.branches) == 2
+    at = [[pt for pt in br.points if abs(pt.value - 0.51) < 0.004] for br in sweep_c3_0.branches]
+    t_is = sorted({round(pt.orbit.t_i, 2) for pts in at for pt in pts})
+    assert len(t_is) == 4
