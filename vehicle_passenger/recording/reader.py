@@ -1,0 +1,393 @@
+"""Load a recording into numpy arrays: :func:`load` -> :class:`Recording`.
+
+Topics are matched to :data:`vehicle_passenger.interfaces.TOPICS` by name (a recording made in a
+namespace, ``/car1/terrain/road``, matches ``terrain/road``).  Times are seconds of simulation
+time.  A truncated file (a crashed recorder) loads too: everything up to the last complete chunk
+is read, and :attr:`Recording.complete` is False.
+
+The JointState streams are decoded vectorised (all messages of a stream share one layout: the
+same joint names and array lengths, which is checked); other messages with
+``rclpy.serialization.deserialize_message``.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS,
+                                          TOPICS_BY_NAME, WALL_FRAMES)
+from vehicle_passenger.recording.scan import Scan, scan
+from vehicle_passenger.recording.schemas import message_class
+from vehicle_passenger.recording.writer import PARAMETERS_METADATA_NAME
+
+ROAD_DTYPE = np.dtype([("t", "f8"), ("y1", "f8"), ("y2", "f8"), ("dy1", "f8"), ("dy2", "f8")])
+CHASSIS_DTYPE = np.dtype([("t", "f8"), ("x", "f8"), ("psi", "f8"), ("dx", "f8"),
+                          ("dpsi", "f8")])
+PASSENGER_DTYPE = np.dtype([("t", "f8"), ("Theta", "f8"), ("theta", "f8"), ("dTheta", "f8"),
+                            ("dtheta", "f8")])
+IMPACT_DTYPE = np.dtype([("time", "f8"), ("wall", "U16"), ("velocity_before", "f8"),
+                         ("velocity_after", "f8"), ("energy", "f8")])
+DIAGNOSTIC_DTYPE = np.dtype([("t", "f8"), ("stamp", "f8"), ("name", "U128"), ("level", "i1"),
+                             ("message", "U256")])
+
+#: Sample streams: TOPICS name -> (attribute of Recording, dtype, expected joint names).
+SAMPLE_STREAMS = {
+    "terrain/road": ("road", ROAD_DTYPE, ROAD_JOINTS),
+    "vehicle/state": ("chassis", CHASSIS_DTYPE, CHASSIS_JOINTS),
+    "passenger/state": ("passenger", PASSENGER_DTYPE, PASSENGER_JOINTS),
+}
+IMPACTS_TOPIC = "passenger/impacts"
+ORBITS_TOPIC = "stability/orbits"
+DIAGNOSTICS_TOPIC = "/diagnostics"
+#: A step between stamps larger than this many nominal sample intervals is a gap.
+GAP_FACTOR = 1.5
+
+
+@dataclass(frozen=True)
+class TopicSummary:
+    """One recorded topic: message count and the first/last log time (s)."""
+
+    name: str
+    type: str
+    count: int
+    first: float
+    last: float
+
+
+@dataclass(frozen=True)
+class Gap:
+    """Samples missing from a stream: stamps jump from ``start`` to ``end`` (s)."""
+
+    topic: str
+    start: float
+    end: float
+    missing: int  # samples missing, estimated from the stream's median sample interval
+
+
+@dataclass(frozen=True)
+class OrbitSet:
+    """One ``stability/orbits`` message: the orbits (rows) and the column labels."""
+
+    t: float  # log time, s
+    columns: tuple[str, ...]
+    rows: np.ndarray  # shape (orbits, columns)
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A loaded recording.  Arrays are numpy structured arrays sorted by time.
+
+    * ``road``: t (s), y1, y2 (m), dy1, dy2 (m/s)  (``terrain/road``)
+    * ``chassis``: t (s), x (m), psi (rad), dx (m/s), dpsi (rad/s)  (``vehicle/state``)
+    * ``passenger``: t (s), Theta, theta (rad), dTheta, dtheta (rad/s)  (``passenger/state``)
+    * ``impacts``: time (s), wall (``front_wall``/``rear_wall``), velocity_before,
+      velocity_after (rad/s), energy (J)  (``passenger/impacts``)
+    * ``diagnostics``: one row per status: t (log time, s), stamp (header stamp, s), name,
+      level (0 OK, 1 WARN, 2 ERROR, 3 STALE), message
+    * ``orbits``: the ``stability/orbits`` messages
+
+    The ``t`` of a sample stream is its header stamp (simulation time).  ``counts`` are messages
+    per recorded topic name; ``duration`` is the span of log times (s); ``gaps`` lists missing
+    samples; ``parameters`` are the model parameters stored in the recording (or None).
+    """
+
+    path: Path
+    road: np.ndarray
+    chassis: np.ndarray
+    passenger: np.ndarray
+    impacts: np.ndarray
+    diagnostics: np.ndarray
+    orbits: tuple[OrbitSet, ...]
+    topics: dict[str, TopicSummary]
+    duration: float
+    gaps: tuple[Gap, ...]
+    parameters: dict[str, float] | None
+    complete: bool
+    problems: tuple[str, ...] = ()
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+
+    @property
+    def counts(self) -> dict[str, int]:
+        return {name: s.count for name, s in self.topics.items()}
+
+    def to_dataframe(self, name: str):
+        """One of the arrays (``"road"``, ``"impacts"``, ...) as a pandas DataFrame.
+
+        pandas is optional: it is imported only here.
+        """
+        import pandas
+
+        return pandas.DataFrame.from_records(getattr(self, name))
+
+
+def _match(recorded: str, relative: str) -> bool:
+    if relative.startswith("/"):
+        return recorded == relative
+    return recorded == "/" + relative or recorded.endswith("/" + relative)
+
+
+def _seconds(ns: np.ndarray | int) -> Any:
+    return np.asarray(ns, dtype=np.int64) / 1e9
+
+
+def _stamp_seconds(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """header.stamp (int32 sec, uint32 nanosec right after the 4-byte CDR header), in s."""
+    raw = buf[offsets[:, None] + np.arange(4, 12)]
+    sec = raw[:, :4].copy().view("<i4")[:, 0].astype(np.int64)
+    nsec = raw[:, 4:].copy().view("<u4")[:, 0].astype(np.int64)
+    return (sec * 1_000_000_000 + nsec) / 1e9
+
+
+class _Cursor:
+    """A CDR (little-endian, XCDR1) cursor; alignment is relative to the end of the 4-byte
+    encapsulation header."""
+
+    def __init__(self, data: bytes):
+        if data[:2] != b"\x00\x01":
+            raise ValueError("not little-endian CDR")
+        self.data = data
+        self.pos = 4
+
+    def align(self, n: int) -> None:
+        self.pos += (-(self.pos - 4)) % n
+
+    def u32(self) -> tuple[int, int]:
+        self.align(4)
+        start = self.pos
+        (value,) = struct.unpack_from("<I", self.data, start)
+        self.pos += 4
+        return value, start
+
+    def string(self) -> tuple[bytes, tuple[int, int]]:
+        n, start = self.u32()
+        text = self.data[self.pos:self.pos + n]
+        self.pos += n
+        return text, (start, self.pos)
+
+
+def _joint_state_layout(first: bytes):
+    """Offsets of a JointState's fields: (checked byte ranges, position offset, velocity offset,
+    number of positions, number of velocities, names, minimum length)."""
+    c = _Cursor(first)
+    c.pos = 12  # after the stamp
+    checked = []
+    _, span = c.string()  # frame_id
+    checked.append(span)
+    count, start = c.u32()
+    checked.append((start, start + 4))
+    names = []
+    for _ in range(count):
+        text, span = c.string()
+        names.append(text.rstrip(b"\x00").decode("utf-8"))
+        checked.append(span)
+    offsets = []
+    counts = []
+    for _ in range(3):  # position, velocity, effort
+        n, start = c.u32()
+        checked.append((start, start + 4))
+        if n:
+            c.align(8)
+        offsets.append(c.pos)
+        counts.append(n)
+        c.pos += 8 * n
+    return checked, offsets[0], offsets[1], counts[0], counts[1], tuple(names), c.pos
+
+
+def _decode_joint_states(buf: np.ndarray, raw: bytes, offsets: np.ndarray, lengths: np.ndarray,
+                         dtype: np.dtype, joints: tuple[str, ...], topic: str,
+                         problems: list[str]) -> np.ndarray:
+    out = np.zeros(len(offsets), dtype=dtype)
+    if not len(offsets):
+        return out
+    first = raw[offsets[0]:offsets[0] + lengths[0]]
+    fields = dtype.names[1:]
+    try:
+        checked, pos_off, vel_off, n_pos, n_vel, names, min_len = _joint_state_layout(first)
+    except (ValueError, struct.error) as exc:
+        problems.append(f"{topic}: cannot decode JointState ({exc})")
+        return out[:0]
+    uniform = (n_pos == len(joints) and n_vel == len(joints) and bool(np.all(lengths >= min_len)))
+    if uniform:
+        columns = np.concatenate([np.arange(a, b) for a, b in checked])
+        skeleton = buf[offsets[:, None] + columns]
+        uniform = bool(np.all(skeleton == skeleton[0]))
+    if not uniform:  # mixed layouts: decode each message the ROS way
+        return _decode_joint_states_slowly(raw, offsets, lengths, dtype, joints, topic, problems)
+    if names != tuple(joints):
+        problems.append(f"{topic}: joint names {list(names)}, expected {list(joints)}")
+    out["t"] = _stamp_seconds(buf, offsets)
+    for k, base in enumerate((pos_off, pos_off + 8, vel_off, vel_off + 8)):
+        cols = buf[offsets[:, None] + np.arange(base, base + 8)]
+        out[fields[[0, 1, 2, 3][k]]] = cols.copy().view("<f8")[:, 0]
+    return out
+
+
+def _decode_joint_states_slowly(raw, offsets, lengths, dtype, joints, topic, problems):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    rows = []
+    for off, n in zip(offsets, lengths):
+        msg = deserialize_message(raw[off:off + n], JointState)
+        if tuple(msg.name) != tuple(joints) or len(msg.position) < 2 or len(msg.velocity) < 2:
+            problems.append(f"{topic}: skipped a message with joints {list(msg.name)}")
+            continue
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+        rows.append((stamp, msg.position[0], msg.position[1], msg.velocity[0], msg.velocity[1]))
+    return np.array(rows, dtype=dtype)
+
+
+def _find_gaps(topic: str, t: np.ndarray) -> list[Gap]:
+    if len(t) < 3:
+        return []
+    dt = np.diff(t)
+    nominal = float(np.median(dt))
+    if not nominal > 0:
+        return []
+    where = np.nonzero(dt > GAP_FACTOR * nominal)[0]
+    return [Gap(topic, float(t[i]), float(t[i + 1]),
+                max(1, int(round(float(dt[i]) / nominal)) - 1)) for i in where]
+
+
+def load(path: str | Path, progress: bool = True) -> Recording:
+    """Load the recording at ``path`` (an ``.mcap`` file or a rosbag2 directory holding one).
+
+    ``progress``: show a progress bar on stderr for large files (never when stderr is not a
+    terminal).
+    """
+    path = Path(path)
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        if not files:
+            raise FileNotFoundError(f"{path}: no .mcap file in this directory")
+        path = files[0]
+    size = path.stat().st_size
+    bar = None
+    if progress and size > 20_000_000:
+        from tqdm import tqdm
+
+        from vehicle_passenger.recording.scan import is_interactive
+
+        if is_interactive():
+            bar = tqdm(total=size, unit="B", unit_scale=True, desc=f"loading {path.name}",
+                       leave=False)
+    done = [0]
+
+    def advance(position: int) -> None:
+        bar.update(position - done[0])
+        done[0] = position
+
+    try:
+        result = scan(path, progress=advance if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    return recording_from_scan(result)
+
+
+def recording_from_scan(result: Scan) -> Recording:
+    """Build a :class:`Recording` from a :func:`~vehicle_passenger.recording.scan.scan`."""
+    problems = list(result.problems)
+    buf = np.frombuffer(result.buffer, dtype=np.uint8)
+    order = np.argsort(result.log_time, kind="stable")
+    topics: dict[str, TopicSummary] = {}
+    by_name: dict[str, np.ndarray] = {}
+    for channel in result.channels.values():
+        idx = order[result.channel[order] == channel.id]
+        schema = result.schemas.get(channel.schema_id)
+        log = result.log_time[idx]
+        topics[channel.topic] = TopicSummary(
+            channel.topic, schema.name if schema else "", int(len(idx)),
+            float(log[0] / 1e9) if len(idx) else math.nan,
+            float(log[-1] / 1e9) if len(idx) else math.nan)
+        by_name[channel.topic] = np.concatenate([by_name.get(channel.topic, idx[:0]), idx])
+
+    def indices(relative: str) -> np.ndarray:
+        chosen = [idx for name, idx in by_name.items() if _match(name, relative)]
+        if not chosen:
+            return np.zeros(0, dtype=np.int64)
+        merged = np.concatenate(chosen)
+        return merged[np.argsort(result.log_time[merged], kind="stable")]
+
+    arrays = {}
+    gaps: list[Gap] = []
+    for relative, (attribute, dtype, joints) in SAMPLE_STREAMS.items():
+        idx = indices(relative)
+        values = _decode_joint_states(buf, result.buffer, result.offset[idx], result.length[idx],
+                                      dtype, joints, relative, problems)
+        values = values[np.argsort(values["t"], kind="stable")]
+        arrays[attribute] = values
+        gaps.extend(_find_gaps(relative, values["t"]))
+
+    arrays["impacts"] = _decode_impacts(result, indices(IMPACTS_TOPIC))
+    arrays["diagnostics"] = _decode_diagnostics(result, indices(DIAGNOSTICS_TOPIC))
+    orbits = _decode_orbits(result, indices(ORBITS_TOPIC))
+
+    parameters = None
+    stored = result.metadata_named(PARAMETERS_METADATA_NAME)
+    if stored:
+        try:
+            parameters = {k: float(v) for k, v in stored.items()}
+        except ValueError:
+            problems.append(f"{PARAMETERS_METADATA_NAME}: values are not numbers")
+    duration = 0.0
+    if len(result.log_time):
+        duration = float((result.log_time.max() - result.log_time.min()) / 1e9)
+    metadata = {name: values for name, values in result.metadata}
+    return Recording(path=result.path, orbits=orbits, topics=topics, duration=duration,
+                     gaps=tuple(gaps), parameters=parameters, complete=result.complete,
+                     problems=tuple(problems), metadata=metadata, **arrays)
+
+
+def _deserialize(result: Scan, idx: np.ndarray, type_name: str):
+    from rclpy.serialization import deserialize_message
+
+    cls = message_class(type_name)
+    for i in idx:
+        yield int(i), deserialize_message(result.data(int(i)), cls)
+
+
+def _decode_impacts(result: Scan, idx: np.ndarray) -> np.ndarray:
+    rows = []
+    for _, msg in _deserialize(result, idx, TOPICS_BY_NAME[IMPACTS_TOPIC].type):
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+        rows.append((stamp, msg.header.frame_id, msg.vector.x, msg.vector.y, msg.vector.z))
+    out = np.array(rows, dtype=IMPACT_DTYPE)
+    return out[np.argsort(out["time"], kind="stable")]
+
+
+def _decode_diagnostics(result: Scan, idx: np.ndarray) -> np.ndarray:
+    rows = []
+    for i, msg in _deserialize(result, idx, TOPICS_BY_NAME[DIAGNOSTICS_TOPIC].type):
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+        t = result.log_time[i] / 1e9
+        for status in msg.status:
+            level = status.level if isinstance(status.level, int) else ord(status.level)
+            rows.append((t, stamp, status.name, level, status.message))
+    return np.array(rows, dtype=DIAGNOSTIC_DTYPE)
+
+
+def _decode_orbits(result: Scan, idx: np.ndarray) -> tuple[OrbitSet, ...]:
+    out = []
+    for i, msg in _deserialize(result, idx, TOPICS_BY_NAME[ORBITS_TOPIC].type):
+        dims = msg.layout.dim
+        columns: tuple[str, ...] = ()
+        if len(dims) >= 2:
+            columns = tuple(c.strip() for c in dims[1].label.split(",") if c.strip())
+            n_rows, n_cols = dims[0].size, dims[1].size
+        else:
+            n_rows, n_cols = (1, len(msg.data)) if len(msg.data) else (0, 0)
+        data = np.asarray(msg.data, dtype=float)[msg.layout.data_offset:]
+        rows = data[:n_rows * n_cols].reshape(n_rows, n_cols) if n_cols else np.zeros((0, 0))
+        out.append(OrbitSet(float(result.log_time[i] / 1e9), columns, rows))
+    return tuple(out)
+
+
+__all__ = ["Recording", "TopicSummary", "Gap", "OrbitSet", "load", "recording_from_scan",
+           "WALL_FRAMES"]
