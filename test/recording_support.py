@@ -1,0 +1,135 @@
+"""Test support for the recording tests: synthetic messages of every type in TOPICS, spinning
+helpers, and a canonical form of a decoded message that works for rclpy, rosbags and mcap_ros2
+objects alike (they share field names)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS, TOPICS,
+                                          WALL_FRAMES)
+
+SAMPLE_RATE = 1000.0  # Hz of simulation time
+
+
+def _stamp(msg_stamp, t: float) -> None:
+    msg_stamp.sec = int(math.floor(t))
+    msg_stamp.nanosec = int(round((t - math.floor(t)) * 1e9))
+
+
+def joint_state(t: float, names, position, velocity):
+    from sensor_msgs.msg import JointState
+
+    msg = JointState()
+    _stamp(msg.header.stamp, t)
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    return msg
+
+
+def impact(t: float, wall: int, before: float, after: float, energy: float):
+    from geometry_msgs.msg import Vector3Stamped
+
+    msg = Vector3Stamped()
+    _stamp(msg.header.stamp, t)
+    msg.header.frame_id = WALL_FRAMES[wall]
+    msg.vector.x, msg.vector.y, msg.vector.z = float(before), float(after), float(energy)
+    return msg
+
+
+def orbits(rows):
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    labels = ("t_i,phase_i,velocity_i,t_j,velocity_j,eig1_re,eig1_im,eig2_re,eig2_im,stable,"
+              "energy_1,energy_2")
+    n_cols = len(labels.split(","))
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label="orbit", size=len(rows), stride=len(rows) * n_cols),
+                      MultiArrayDimension(label=labels, size=n_cols, stride=n_cols)]
+    msg.data = [float(v) for row in rows for v in row]
+    return msg
+
+
+def diagnostics(t: float, level: int, name: str, message: str):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    msg = DiagnosticArray()
+    _stamp(msg.header.stamp, 1.7e9 + t)  # node clocks stamp diagnostics (wall time here)
+    status = DiagnosticStatus(level=bytes([level]), name=name, message=message,
+                              hardware_id="/test_node")
+    status.values = [KeyValue(key="t", value=f"{t:.3f}")]
+    msg.status = [status]
+    return msg
+
+
+def clock(t: float):
+    from rosgraph_msgs.msg import Clock
+
+    msg = Clock()
+    _stamp(msg.clock, t)
+    return msg
+
+
+def synthetic_messages(n_samples: int = 200):
+    """{relative topic name: [message, ...]} with known values for every topic of TOPICS."""
+    out = {t.name: [] for t in TOPICS}
+    for i in range(n_samples):
+        t = i / SAMPLE_RATE
+        out["terrain/road"].append(joint_state(t, ROAD_JOINTS, (0.1 * i, -0.1 * i),
+                                               (1.0 + i, 2.0 + i)))
+        out["vehicle/state"].append(joint_state(t, CHASSIS_JOINTS, (0.01 * i, 0.001 * i),
+                                                (0.5 * i, -0.25 * i)))
+        out["passenger/state"].append(joint_state(t, PASSENGER_JOINTS,
+                                                  (0.7 * math.sin(t * 6), 0.2 * i),
+                                                  (4.2 * math.cos(t * 6), -0.3 * i)))
+        out["/clock"].append(clock(t))
+    for k in range(10):
+        t = (k + 0.5) * n_samples / SAMPLE_RATE / 10
+        out["passenger/impacts"].append(impact(t, 1 + k % 2, 1.5 + k, -0.8 * (1.5 + k),
+                                               0.25 * k + 0.125))
+    for k in range(3):
+        out["stability/orbits"].append(orbits([[k, 0.5, 1.0, 2.0, -1.0, 0.1, 0.2, 0.3, 0.4, 1,
+                                                5.0, 6.0]] * (k + 1)))
+    for k, level in enumerate((0, 1, 2, 0, 1)):
+        out["/diagnostics"].append(diagnostics(k * 0.04, level, f"test_node: check {k}",
+                                               f"message {k}"))
+    return out
+
+
+def canonical(msg):
+    """A plain, comparable form of a message of any of the TOPICS types (any decoder)."""
+    def stamp(s):
+        return (int(s.sec), int(s.nanosec))
+
+    def floats(values):
+        return [float(v) for v in values]
+
+    def level(v):
+        return v[0] if isinstance(v, (bytes, bytearray)) else int(v)
+
+    if hasattr(msg, "clock"):
+        return ("clock", stamp(msg.clock))
+    if hasattr(msg, "status"):
+        return ("diag", stamp(msg.header.stamp), msg.header.frame_id,
+                [(level(s.level), s.name, s.message, s.hardware_id,
+                  [(kv.key, kv.value) for kv in s.values]) for s in msg.status])
+    if hasattr(msg, "vector"):
+        return ("impact", stamp(msg.header.stamp), msg.header.frame_id,
+                (float(msg.vector.x), float(msg.vector.y), float(msg.vector.z)))
+    if hasattr(msg, "layout"):
+        return ("array", [(d.label, int(d.size), int(d.stride)) for d in msg.layout.dim],
+                int(msg.layout.data_offset), floats(msg.data))
+    return ("joints", stamp(msg.header.stamp), msg.header.frame_id, list(msg.name),
+            floats(msg.position), floats(msg.velocity), floats(msg.effort))
+
+
+def spin_until(executor, condition, timeout: float) -> bool:
+    """Spin until ``condition()`` or ``timeout`` seconds (wall) have passed; its last value."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            return bool(condition())
+        executor.spin_once(timeout_sec=0.02)
+    return True

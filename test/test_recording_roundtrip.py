@@ -1,0 +1,181 @@
+"""Every message published through the RecorderNode reads back identically with two independent
+MCAP readers (rosbags and mcap-ros2-support), and the file follows rosbag2's Jazzy layout."""
+
+from __future__ import annotations
+
+import yaml
+
+from recording_support import canonical, spin_until, synthetic_messages
+
+
+def _record(ros_context, path, *, bag_dir=False, chunk_size=4096):
+    """Publish the synthetic messages of every TOPICS type through a RecorderNode into ``path``.
+
+    Returns [(resolved topic, canonical message, expected log time ns, expected publish ns)].
+    """
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from vehicle_passenger.interfaces import TOPICS
+    from vehicle_passenger.nodes.recorder_node import RecorderNode
+    from vehicle_passenger.recording.qos import parse_qos, to_rclpy
+    from vehicle_passenger.recording.schemas import message_class
+
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("path", value=str(path)), Parameter("record_clock", value=True),
+        Parameter("bag_dir", value=bag_dir), Parameter("chunk_size", value=chunk_size),
+        Parameter("diagnostics_period", value=3600.0)])
+    source = rclpy.create_node("source", context=ros_context)
+    publishers = {t.name: source.create_publisher(message_class(t.type), t.name,
+                                                  to_rclpy(parse_qos(t.qos))) for t in TOPICS}
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(source)
+    try:
+        assert spin_until(executor, lambda: all(p.get_subscription_count() > 0
+                                                for p in publishers.values()), 15.0)
+        messages = synthetic_messages(200)
+        order = []
+        impacts = list(messages["passenger/impacts"])
+        orbit_list = list(messages["stability/orbits"])
+        diag = list(messages["/diagnostics"])
+        for i in range(200):
+            for name in ("terrain/road", "vehicle/state", "passenger/state", "/clock"):
+                order.append((name, messages[name][i]))
+            while impacts and (impacts[0].header.stamp.sec
+                               + impacts[0].header.stamp.nanosec * 1e-9) <= i / 1000.0:
+                order.append(("passenger/impacts", impacts.pop(0)))
+            if i in (50, 100, 150):
+                order.append(("stability/orbits", orbit_list.pop(0)))
+            if i % 40 == 0 and diag:
+                order.append(("/diagnostics", diag.pop(0)))
+        order += [("passenger/impacts", m) for m in impacts]
+        expected = []
+        sim_now = 0
+        for name, msg in order:
+            resolved = recorder.resolve_topic_name(name)
+            before = recorder.received[resolved]
+            publishers[name].publish(msg)
+            assert spin_until(executor, lambda: recorder.received[resolved] > before, 10.0), name
+            stamp = None
+            if hasattr(msg, "header"):
+                stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            elif hasattr(msg, "clock"):
+                stamp = msg.clock.sec * 10**9 + msg.clock.nanosec
+            if stamp is not None and name != "/diagnostics":
+                sim_now = max(sim_now, stamp)
+            expected.append((resolved, canonical(msg), sim_now,
+                             stamp if stamp is not None else sim_now))
+        assert recorder.error is None
+        assert recorder.dropped == 0
+    finally:
+        executor.shutdown()
+        recorder.destroy_node()
+        source.destroy_node()
+    return expected
+
+
+def _read_mcap_ros2(path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        return [(channel.topic, canonical(msg), message.log_time, message.publish_time)
+                for _, channel, message, msg in reader.iter_decoded_messages()]
+
+
+def _read_rosbags(path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    out = []
+    with AnyReader([path], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        for connection, timestamp, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            out.append((connection.topic, canonical(msg), timestamp))
+    return out
+
+
+def test_every_published_message_reads_back_with_two_independent_readers(ros_context, tmp_path):
+    from vehicle_passenger.interfaces import TOPICS
+
+    path = tmp_path / "drive.mcap"
+    expected = _record(ros_context, path)
+    assert {topic for topic, *_ in expected} == {"/" + t.name.lstrip("/") for t in TOPICS}
+
+    via_mcap_ros2 = _read_mcap_ros2(path)
+    assert len(via_mcap_ros2) == len(expected)
+    assert via_mcap_ros2 == expected  # values, log time (simulation time), publish time (stamp)
+
+    via_rosbags = _read_rosbags(path)
+    assert len(via_rosbags) == len(expected)
+    assert sorted(via_rosbags, key=repr) == sorted(
+        [(topic, msg, log) for topic, msg, log, _ in expected], key=repr)
+
+
+def test_file_layout_follows_rosbag2_jazzy(ros_context, tmp_path):
+    from mcap.reader import make_reader
+
+    from vehicle_passenger.interfaces import TOPICS
+    from vehicle_passenger.recording.schemas import DELIMITER
+
+    path = tmp_path / "layout.mcap"
+    expected = _record(ros_context, path)
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert header.profile == "ros2"
+    assert summary is not None and summary.chunk_indexes, "chunked, with a summary"
+    assert all(ci.message_index_length > 0 for ci in summary.chunk_indexes)
+    assert summary.statistics.message_count == len(expected)
+    types = {t.type for t in TOPICS}
+    assert {s.name for s in summary.schemas.values()} == types  # one schema per type
+    for schema in summary.schemas.values():
+        assert schema.encoding == "ros2msg"
+        package, _, name = schema.name.split("/")
+        installed = (_share(package) / "msg" / f"{name}.msg").read_text()
+        assert schema.data.decode().startswith(installed)
+    header_schema = next(s for s in summary.schemas.values()
+                         if s.name == "sensor_msgs/msg/JointState").data.decode()
+    assert f"\n{DELIMITER}\nMSG: std_msgs/Header\n" in header_schema
+    assert f"\n{DELIMITER}\nMSG: builtin_interfaces/Time\n" in header_schema
+    for channel in summary.channels.values():
+        assert channel.message_encoding == "cdr"
+        qos = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+        topic = next(t for t in TOPICS if "/" + t.name.lstrip("/") == channel.topic)
+        assert qos[0]["reliability"] == topic.qos.split(",")[0].strip()
+        assert qos[0]["durability"] == topic.qos.split(",")[1].strip()
+        assert channel.metadata["topic_type_hash"].startswith("RIHS01_")
+    bag = yaml.safe_load(metadata["rosbag2"]["serialized_metadata"])["rosbag2_bagfile_information"]
+    assert bag["version"] == 9 and bag["storage_identifier"] == "mcap"
+    assert bag["message_count"] == len(expected)
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in bag["topics_with_message_count"]}
+    for topic in counts:
+        assert counts[topic] == sum(1 for e in expected if e[0] == topic)
+    assert set(metadata["vehicle_passenger/parameters"]) >= {"bar_length", "front_wall"}
+
+
+def test_bag_directory_opens_with_the_rosbag2_reader(ros_context, tmp_path):
+    from rosbags.rosbag2 import Reader
+
+    bag = tmp_path / "drive_bag"
+    expected = _record(ros_context, bag, bag_dir=True)
+    assert (bag / "metadata.yaml").is_file() and (bag / "drive_bag_0.mcap").is_file()
+    with Reader(bag) as reader:
+        assert reader.message_count == len(expected)
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert sum(1 for _ in reader.messages()) == len(expected)
+    for topic, count in counts.items():
+        assert count == sum(1 for e in expected if e[0] == topic)
+
+
+def _share(package):
+    from ament_index_python.packages import get_package_share_directory
+    from pathlib import Path
+
+    return Path(get_package_share_directory(package))

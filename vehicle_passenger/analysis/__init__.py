@@ -1,0 +1,1 @@
+"""Analysis of recordings and plots (matplotlib, Agg backend)."""

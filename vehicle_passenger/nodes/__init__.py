@@ -1,0 +1,1 @@
+"""Thin rclpy nodes: declare parameters, convert messages, call the model or the recorder."""

@@ -1,0 +1,268 @@
+"""``recorder_node``: records every topic of :data:`vehicle_passenger.interfaces.TOPICS` to MCAP.
+
+Subscribes (raw CDR, no deserialisation) to each topic of TOPICS with the QoS given there —
+``/clock`` only with ``record_clock`` — and writes them with
+:class:`~vehicle_passenger.recording.writer.RecordingWriter` (rosbag2's Jazzy MCAP layout).
+
+Times, exactly: the recorder keeps a simulation clock ``now`` = the latest simulation time seen,
+i.e. the maximum of the header stamps of every received message except those on
+``/diagnostics`` (whose stamps come from each node's own clock) and of ``/clock``; ``now``
+starts at 0.  A message's MCAP log time is ``now`` after taking its own stamp into account (the
+simulation time of receipt; log times never decrease).  Its publish time is its own stamp
+(``header.stamp``, or ``clock`` for ``rosgraph_msgs/Clock``), or the log time for messages
+without one (``stability/orbits``).  The MCAP sequence is the per-topic count of received
+messages (1, 2, ...).
+
+Parameters: ``path`` (the .mcap file, or the bag directory with ``bag_dir``), ``chunk_size``
+(bytes) and ``chunk_interval`` (s of wall time) bound what a crash can lose, ``bag_dir``,
+``compression``, ``record_clock``, ``diagnostics_period`` (s of wall time), and the model
+parameters (stored in the recording's ``vehicle_passenger/parameters`` metadata record; pass the
+pipeline's parameters file).  A failure to write (unwritable path, disk full) is reported once on
+stderr and as ERROR on ``/diagnostics``; the node keeps running and stops writing.
+
+Usable in any executor: ``executor.add_node(RecorderNode(context=ctx))``; call
+:meth:`RecorderNode.close` (or ``destroy_node``) to finish the file.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from vehicle_passenger.interfaces import TOPICS
+from vehicle_passenger.model.parameters import PARAMETER_SPECS
+from vehicle_passenger.recording.qos import parse_qos, to_rclpy
+from vehicle_passenger.recording.schemas import message_class, stamp_field
+from vehicle_passenger.recording.writer import (DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE,
+                                                RecordingError, RecordingWriter)
+
+DIAGNOSTICS_TOPIC = "/diagnostics"
+CLOCK_TOPIC = "/clock"
+#: Topics whose stamps are not simulation time (they do not advance the recorder's clock).
+NODE_CLOCK_TOPICS = (DIAGNOSTICS_TOPIC,)
+_STAMP = struct.Struct("<iI")
+
+
+def recorded_topics(record_clock: bool):
+    """The TOPICS the recorder subscribes to."""
+    return [t for t in TOPICS if record_clock or t.name != CLOCK_TOPIC]
+
+
+class RecorderNode(Node):
+    """Records TOPICS to one MCAP file (see the module docstring)."""
+
+    def __init__(self, *, node_name: str = "recorder", **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.declare_parameter("path", "recording.mcap", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, read_only=True,
+            description="output .mcap file (with bag_dir: the rosbag2 directory to create)"))
+        self.declare_parameter("chunk_size", DEFAULT_CHUNK_SIZE, ParameterDescriptor(
+            type=ParameterType.PARAMETER_INTEGER,
+            description="close a chunk (flush + fsync) when it holds this many bytes (bytes)",
+            integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=1)]))
+        self.declare_parameter("chunk_interval", DEFAULT_CHUNK_INTERVAL, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="close a chunk (flush + fsync) at the latest this long after its first "
+                        "message (s, wall time)",
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]))
+        self.declare_parameter("bag_dir", False, ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description="write rosbag2's directory layout (path/metadata.yaml, path/*.mcap)"))
+        self.declare_parameter("compression", "none", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, read_only=True,
+            description="chunk compression: none (rosbag2's default), zstd or lz4"))
+        self.declare_parameter("record_clock", False, ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description="also record /clock"))
+        self.declare_parameter("diagnostics_period", 1.0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="period of the recorder's /diagnostics status (s, wall time)",
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]))
+        for spec in PARAMETER_SPECS:
+            self.declare_parameter(spec.name, float(spec.default), ParameterDescriptor(
+                type=ParameterType.PARAMETER_DOUBLE, read_only=True,
+                description=f"{spec.description} ({spec.unit}); stored in the recording"))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        self.sim_now_ns = 0
+        self.received: dict[str, int] = {}
+        self.dropped = 0
+        self.error: str | None = None
+        self.writer: RecordingWriter | None = None
+        path = self.get_parameter("path").value
+        model_parameters = {spec.name: self.get_parameter(spec.name).value
+                            for spec in PARAMETER_SPECS}
+        try:
+            self.writer = RecordingWriter(
+                path, chunk_size=self.get_parameter("chunk_size").value,
+                chunk_interval=self.get_parameter("chunk_interval").value,
+                compression=self.get_parameter("compression").value,
+                bag_dir=self.get_parameter("bag_dir").value, parameters=model_parameters)
+        except (RecordingError, ValueError) as exc:
+            self._fail(str(exc))
+
+        self._diagnostics = self.create_publisher(
+            DiagnosticArray, DIAGNOSTICS_TOPIC,
+            to_rclpy(parse_qos(next(t.qos for t in TOPICS if t.name == DIAGNOSTICS_TOPIC))))
+        self._subscriptions_by_topic = {}
+        for topic in recorded_topics(self.get_parameter("record_clock").value):
+            qos = parse_qos(topic.qos)
+            resolved = self.resolve_topic_name(topic.name)
+            if self.writer is not None and not self.writer.failed:
+                try:
+                    self.writer.add_topic(resolved, topic.type, qos)
+                except RecordingError as exc:
+                    self._fail(str(exc))
+            self.received[resolved] = 0
+            self._subscriptions_by_topic[resolved] = self.create_subscription(
+                message_class(topic.type), topic.name, self._make_callback(resolved, topic),
+                to_rclpy(qos), raw=True)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        interval = self.get_parameter("chunk_interval").value
+        self._tick_timer = self.create_timer(min(0.25, interval / 4), self._tick, clock=steady)
+        self._diagnostics_timer = self.create_timer(
+            self.get_parameter("diagnostics_period").value, self.publish_diagnostics,
+            clock=steady)
+
+    # -- recording -------------------------------------------------------------------------
+
+    def _make_callback(self, resolved: str, topic):
+        stamped = stamp_field(topic.type) is not None
+        advances_clock = stamped and topic.name not in NODE_CLOCK_TOPICS
+
+        def callback(data: bytes) -> None:
+            stamp = None
+            if stamped and len(data) >= 12:
+                sec, nsec = _STAMP.unpack_from(data, 4)
+                stamp = sec * 1_000_000_000 + nsec
+                if advances_clock and stamp > self.sim_now_ns:
+                    self.sim_now_ns = stamp
+            count = self.received[resolved] = self.received[resolved] + 1
+            self._record(resolved, data, self.sim_now_ns, stamp, count)
+
+        return callback
+
+    def _record(self, topic: str, data: bytes, log_time: int, publish_time, sequence) -> None:
+        if self.writer is None or self.writer.failed or self.writer.closed:
+            self.dropped += 1
+            return
+        try:
+            self.writer.write(topic, data, log_time, publish_time, sequence)
+        except RecordingError as exc:
+            self.dropped += 1
+            self._fail(str(exc))
+
+    def _tick(self) -> None:
+        if self.writer is not None and not self.writer.failed and not self.writer.closed:
+            try:
+                self.writer.tick()
+            except RecordingError as exc:
+                self._fail(str(exc))
+
+    def _fail(self, reason: str) -> None:
+        first = self.error is None
+        self.error = reason
+        if first:
+            print(f"{self.get_name()}: error: {reason}; recording stopped", file=sys.stderr,
+                  flush=True)
+            self.get_logger().error(f"{reason}; recording stopped")
+            if hasattr(self, "_diagnostics"):
+                self.publish_diagnostics()
+
+    def close(self) -> None:
+        """Finish the recording (last chunk, metadata, summary).  Idempotent."""
+        if self.writer is not None and not self.writer.closed:
+            try:
+                self.writer.close()
+            except RecordingError as exc:
+                self._fail(str(exc))
+
+    def destroy_node(self):
+        self.close()
+        return super().destroy_node()
+
+    # -- parameters and diagnostics ----------------------------------------------------------
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        for p in parameters:
+            if p.name == "chunk_size" and not (isinstance(p.value, int) and p.value > 0):
+                return SetParametersResult(successful=False,
+                                           reason=f"chunk_size must be > 0 bytes, got {p.value!r}")
+            if p.name in ("chunk_interval", "diagnostics_period") and not (
+                    isinstance(p.value, float) and p.value > 0):
+                return SetParametersResult(successful=False,
+                                           reason=f"{p.name} must be > 0 s, got {p.value!r}")
+        writer = getattr(self, "writer", None)
+        for p in parameters:
+            if writer is not None and p.name == "chunk_size":
+                writer.chunk_size = p.value
+            if writer is not None and p.name == "chunk_interval":
+                writer.chunk_interval = p.value
+        return SetParametersResult(successful=True)
+
+    def status(self) -> DiagnosticStatus:
+        """The recorder's ``<node>: recording`` status."""
+        writer = self.writer
+        status = DiagnosticStatus()
+        status.name = f"{self.get_name()}: recording"
+        status.hardware_id = self.get_fully_qualified_name()
+        if self.error is not None:
+            status.level = DiagnosticStatus.ERROR
+            status.message = f"not recording: {self.error}"
+        elif writer is not None and writer.closed:
+            status.level = DiagnosticStatus.OK
+            status.message = f"recording closed: {writer.path}"
+        else:
+            status.level = DiagnosticStatus.OK
+            status.message = f"recording to {writer.path}"
+        stats = writer.statistics if writer is not None else None
+        values = [
+            ("file", str(writer.path) if writer is not None else
+             str(self.get_parameter("path").value)),
+            ("bytes written", str(stats.bytes_synced if stats else 0)),
+            ("messages", str(stats.messages if stats else 0)),
+            ("chunks", str(stats.chunks_synced if stats else 0)),
+            ("dropped", str(self.dropped)),
+            ("errors", self.error or ""),
+            ("simulation time (s)", f"{self.sim_now_ns / 1e9:.9f}"),
+        ]
+        values += [(f"messages {topic}", str(count)) for topic, count in self.received.items()]
+        status.values = [KeyValue(key=k, value=v) for k, v in values]
+        return status
+
+    def publish_diagnostics(self) -> None:
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        array.status = [self.status()]
+        self._diagnostics.publish(array)
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = RecorderNode()
+        from rclpy.experimental import EventsExecutor
+
+        executor = EventsExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
