@@ -133,3 +133,29 @@ def spin_until(executor, condition, timeout: float) -> bool:
             return bool(condition())
         executor.spin_once(timeout_sec=0.02)
     return True
+
+
+def run_command(argv) -> int:
+    """Run one ``vehicle-passenger`` subcommand through the dispatcher's own parser pieces.
+
+    (Only the named command's module is imported, so these tests do not depend on the other
+    commands of the COMMANDS table being present in this branch.)
+    """
+    import importlib
+    import sys
+
+    from vehicle_passenger import cli
+    from vehicle_passenger.model.parameters import ParameterError
+
+    name, rest = argv[0], list(argv[1:])
+    module = importlib.import_module(f"vehicle_passenger.commands.{cli.COMMANDS[name]}")
+    parser = cli._Parser(prog=f"vehicle-passenger {name}")
+    cli.add_common_arguments(parser)
+    module.add_arguments(parser)
+    args = parser.parse_args(rest)
+    args.command = name
+    try:
+        return int(module.run(args) or 0)
+    except ParameterError as exc:
+        print(f"vehicle-passenger {name}: error: {exc}", file=sys.stderr)
+        return cli.EXIT_USAGE

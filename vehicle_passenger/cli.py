@@ -17,6 +17,9 @@ from vehicle_passenger.model.parameters import ParameterError
 COMMANDS = {
     "period1": "period1",
     "simulate": "simulate",
+    "recover": "recover",
+    "replay": "replay",
+    "analyze": "analyze",
 }
 
 EXIT_USAGE = 2

@@ -254,7 +254,9 @@ def main(args=None) -> None:
 
         executor = EventsExecutor()
         executor.add_node(node)
-        executor.spin()
+        # (EventsExecutor.spin() of rclpy 7.1 runs no callbacks here; spin_once does.)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -1,0 +1,118 @@
+"""Crash safety: a recorder killed with SIGKILL loses at most its last chunk, and ``recover``
+(or ``load`` on the broken file) gets everything else back."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from recording_support import joint_state, run_command, spin_until
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+MESSAGE_BYTES = 31 + 92  # MCAP message record overhead + a road JointState's CDR bytes (max)
+
+
+def _env(**extra):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), str(HERE), env.get("PYTHONPATH", "")])
+    env.update(extra)
+    return env
+
+
+def _check_road_prefix(road, n):
+    i = np.arange(n)
+    assert len(road) == n
+    np.testing.assert_array_equal(road["y1"], i.astype(float))
+    np.testing.assert_array_equal(road["y2"], -i.astype(float))
+    np.testing.assert_array_equal(road["dy1"], 2.0 * i)
+    np.testing.assert_allclose(road["t"], i / 1000.0, rtol=0, atol=1e-9)
+
+
+def test_sigkill_during_writing_loses_at_most_the_last_chunk(tmp_path):
+    from mcap.reader import make_reader
+
+    from vehicle_passenger.recording import load
+
+    broken, fixed = tmp_path / "broken.mcap", tmp_path / "fixed.mcap"
+    chunk_size = 8192
+    child = subprocess.Popen([sys.executable, str(HERE / "recording_crash_child.py"), str(broken),
+                              str(chunk_size)], stdout=subprocess.PIPE, text=True, env=_env())
+    last_synced = 0
+    try:
+        deadline = time.monotonic() + 60
+        while last_synced < 5000 and time.monotonic() < deadline:
+            line = child.stdout.readline()
+            if not line:
+                break
+            last_synced = int(line.split()[1])
+    finally:
+        child.send_signal(signal.SIGKILL)
+        rest, _ = child.communicate(timeout=30)
+    assert child.returncode == -signal.SIGKILL
+    for line in rest.splitlines():  # what it reported before the signal landed
+        last_synced = max(last_synced, int(line.split()[1]))
+    assert last_synced >= 5000
+
+    truncated = load(broken, progress=False)
+    assert not truncated.complete
+    recovered_count = len(truncated.road)
+    assert last_synced <= recovered_count <= last_synced + chunk_size // MESSAGE_BYTES + 1
+    _check_road_prefix(truncated.road, recovered_count)
+
+    assert run_command(["recover", str(broken), str(fixed)]) == 0
+    with open(fixed, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    assert summary.statistics.message_count == recovered_count
+    fixed_recording = load(fixed, progress=False)
+    assert fixed_recording.complete and not fixed_recording.problems
+    _check_road_prefix(fixed_recording.road, recovered_count)
+
+
+def test_sigkilled_recorder_node_keeps_everything_older_than_chunk_interval(ros_context,
+                                                                            tmp_path):
+    """The time bound: a chunk far from full is still on disk chunk_interval after it began."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+
+    from vehicle_passenger.interfaces import ROAD_JOINTS, TOPICS_BY_NAME
+    from vehicle_passenger.recording import load
+    from vehicle_passenger.recording.qos import parse_qos, to_rclpy
+    from vehicle_passenger.recording.recover import recover
+    from sensor_msgs.msg import JointState
+
+    broken, fixed = tmp_path / "node.mcap", tmp_path / "node_fixed.mcap"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "vehicle_passenger.nodes.recorder_node", "--ros-args",
+         "-p", f"path:={broken}", "-p", "chunk_interval:=0.2", "-p", "chunk_size:=1048576"],
+        env=_env(ROS_DOMAIN_ID=str(ros_context.get_domain_id())), stderr=subprocess.PIPE)
+    node = rclpy.create_node("crash_source", context=ros_context)
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        topic = TOPICS_BY_NAME["terrain/road"]
+        publisher = node.create_publisher(JointState, topic.name, to_rclpy(parse_qos(topic.qos)))
+        assert spin_until(executor, lambda: publisher.get_subscription_count() > 0, 30.0)
+        for i in range(300):
+            publisher.publish(joint_state(i / 1000.0, ROAD_JOINTS, (i, -i), (2.0 * i, 0.5)))
+            executor.spin_once(timeout_sec=0.001)
+
+        def on_disk() -> int:
+            return len(load(broken, progress=False).road) if broken.exists() else 0
+
+        assert spin_until(executor, lambda: on_disk() == 300, 20.0), on_disk()
+    finally:
+        child.send_signal(signal.SIGKILL)
+        child.communicate(timeout=30)
+        executor.shutdown()
+        node.destroy_node()
+    report = recover(broken, fixed)
+    assert not report.was_complete
+    assert report.per_topic["/terrain/road"] == 300
+    _check_road_prefix(load(fixed, progress=False).road, 300)

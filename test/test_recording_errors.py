@@ -1,0 +1,122 @@
+"""An unwritable path or a full disk: a clear error on /diagnostics (ERROR) and stderr; the
+recorder keeps running (it stops writing, it does not raise)."""
+
+from __future__ import annotations
+
+import resource
+import signal
+
+import pytest
+
+from recording_support import joint_state, spin_until
+
+
+def _recorder_with_listener(ros_context, path, **parameters):
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState
+
+    from vehicle_passenger.nodes.recorder_node import RecorderNode
+
+    overrides = [Parameter("path", value=str(path)),
+                 Parameter("diagnostics_period", value=0.05)]
+    overrides += [Parameter(k, value=v) for k, v in parameters.items()]
+    recorder = RecorderNode(context=ros_context, parameter_overrides=overrides)
+    listener = rclpy.create_node("listener", context=ros_context)
+    statuses = []
+    listener.create_subscription(
+        DiagnosticArray, "/diagnostics",
+        lambda m: statuses.extend(s for s in m.status if s.name == "recorder: recording"), 100)
+    road = listener.create_publisher(JointState, "terrain/road", 1000)
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(recorder)
+    executor.add_node(listener)
+    return recorder, listener, road, statuses, executor
+
+
+def _error_statuses(statuses):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    return [s for s in statuses if s.level == DiagnosticStatus.ERROR]
+
+
+@pytest.mark.parametrize("case", ["parent is a file", "missing directory"])
+def test_unwritable_path_is_reported_and_the_node_keeps_running(ros_context, tmp_path, capfd,
+                                                                case):
+    blocker = tmp_path / "not_a_directory"
+    blocker.write_text("x")
+    path = (blocker / "rec.mcap") if case == "parent is a file" else (
+        tmp_path / "missing" / "rec.mcap")
+    recorder, listener, road, statuses, executor = _recorder_with_listener(ros_context, path)
+    try:
+        assert recorder.error is not None and str(path) in recorder.error
+        assert spin_until(executor, lambda: road.get_subscription_count() > 0, 15.0)
+        for i in range(20):
+            road.publish(joint_state(i / 1000.0, ("front_road", "rear_road"), (i, i), (0, 0)))
+        assert spin_until(executor, lambda: recorder.received["/terrain/road"] == 20, 15.0)
+        assert recorder.dropped == 20  # received, counted, not written: no exception
+        assert spin_until(executor, lambda: _error_statuses(statuses), 15.0)
+        error = _error_statuses(statuses)[0]
+        assert str(path) in error.message
+        assert error.hardware_id == recorder.get_fully_qualified_name()
+        values = {kv.key: kv.value for kv in error.values}
+        assert values["file"] == str(path) and values["errors"]
+    finally:
+        executor.shutdown()
+        recorder.destroy_node()
+        listener.destroy_node()
+    err = capfd.readouterr().err
+    assert f"recorder: error: cannot open {path}" in err
+    assert len([line for line in err.splitlines() if line.startswith("recorder: error:")]) == 1
+
+
+def test_disk_full_mid_recording_stops_writing_and_keeps_what_was_synced(ros_context, tmp_path,
+                                                                        capfd):
+    """A file size limit (RLIMIT_FSIZE) makes writes fail mid-run like a full disk does."""
+    from vehicle_passenger.recording import load
+
+    path = tmp_path / "full.mcap"
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    previous = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    limit = 40_000  # bytes
+    recorder, listener, road, statuses, executor = _recorder_with_listener(
+        ros_context, path, chunk_size=4096)
+    try:
+        assert recorder.error is None
+        assert spin_until(executor, lambda: road.get_subscription_count() > 0, 15.0)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+        sent = 0
+        while recorder.error is None and sent < 5000:
+            road.publish(joint_state(sent / 1000.0, ("front_road", "rear_road"),
+                                     (sent, -sent), (0, 0)))
+            sent += 1
+            target = sent
+            assert spin_until(executor, lambda: recorder.received["/terrain/road"] == target,
+                              10.0)
+        assert recorder.error is not None and "File too large" in recorder.error
+        for _ in range(10):  # still alive, still counting
+            road.publish(joint_state(sent / 1000.0, ("front_road", "rear_road"), (0, 0), (0, 0)))
+            sent += 1
+        assert spin_until(executor, lambda: recorder.received["/terrain/road"] == sent, 10.0)
+        assert spin_until(executor, lambda: _error_statuses(statuses), 15.0)
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, previous)
+        executor.shutdown()
+        recorder.destroy_node()
+        listener.destroy_node()
+    assert "File too large" in capfd.readouterr().err
+    synced = recorder.writer.statistics.bytes_synced
+    assert 0 < synced <= limit
+    kept = load(path, progress=False)
+    assert 0 < len(kept.road) < sent
+    assert list(kept.road["y1"]) == [float(i) for i in range(len(kept.road))]
+
+
+def test_writer_reports_a_full_device(tmp_path):
+    from vehicle_passenger.recording.writer import RecordingError, RecordingWriter
+
+    with pytest.raises(RecordingError, match="No space left on device"):
+        RecordingWriter("/dev/full")
