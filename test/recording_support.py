@@ -159,3 +159,36 @@ def run_command(argv) -> int:
     except ParameterError as exc:
         print(f"vehicle-passenger {name}: error: {exc}", file=sys.stderr)
         return cli.EXIT_USAGE
+
+
+def write_synthetic_recording(path, n_samples: int = 200, **writer_options):
+    """Write :func:`synthetic_messages` with RecordingWriter, log time = the sample time.
+
+    Returns [(topic, canonical message, log time ns)] in writing order.
+    """
+    from rclpy.serialization import serialize_message
+
+    from vehicle_passenger.model.parameters import Parameters
+    from vehicle_passenger.recording.qos import parse_qos
+    from vehicle_passenger.recording.writer import RecordingWriter
+
+    messages = synthetic_messages(n_samples)
+    items = []
+    for t in TOPICS:
+        for k, msg in enumerate(messages[t.name]):
+            if hasattr(msg, "header") and t.name != "/diagnostics":
+                log = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            elif hasattr(msg, "clock"):
+                log = msg.clock.sec * 10**9 + msg.clock.nanosec
+            else:
+                log = int((k + 1) * n_samples / SAMPLE_RATE / 4 * 1e9)
+            items.append((log, "/" + t.name.lstrip("/"), t, msg))
+    items.sort(key=lambda item: item[0])
+    out = []
+    with RecordingWriter(path, parameters=Parameters().as_dict(), **writer_options) as writer:
+        for t in TOPICS:
+            writer.add_topic("/" + t.name.lstrip("/"), t.type, parse_qos(t.qos))
+        for log, name, _, msg in items:
+            writer.write(name, serialize_message(msg), log)
+            out.append((name, canonical(msg), log))
+    return out

@@ -1,0 +1,150 @@
+"""``replay_node``: republishes a recording onto a ROS graph, with ``/clock``.
+
+Every recorded message is published (raw CDR bytes) on its recorded topic with its recorded QoS,
+in log-time order, paced at ``rate`` x real time (``rate`` = 0: as fast as possible).  Before a
+message whose log time is later than the last ``/clock`` published, a ``rosgraph_msgs/Clock``
+with that log time is published on ``/clock`` (``publish_clock``), so nodes with
+``use_sim_time`` follow the recording's simulation time.  Recorded ``/clock`` messages are not
+republished when ``publish_clock`` is on (the replay is the clock).
+
+Parameters: ``path`` (the .mcap file), ``rate`` (≥ 0, × real time), ``publish_clock``,
+``autostart`` (False: wait for :meth:`ReplayNode.start`).  ``done`` is True once everything is
+published.
+"""
+
+from __future__ import annotations
+
+import time
+
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from vehicle_passenger.interfaces import TOPICS_BY_NAME
+from vehicle_passenger.recording.qos import parse_qos, to_rclpy
+from vehicle_passenger.recording.replay import ReplayPlan
+from vehicle_passenger.recording.schemas import message_class
+
+CLOCK_TOPIC = "/clock"
+#: Messages published per timer callback at most when replaying as fast as possible.
+BATCH = 200
+TICK = 0.001  # s of wall time between publishing rounds
+
+
+class ReplayNode(Node):
+    """Publishes a recording (see the module docstring)."""
+
+    def __init__(self, *, node_name: str = "replay", **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.declare_parameter("path", "recording.mcap", ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, read_only=True,
+            description="the .mcap recording to replay"))
+        self.declare_parameter("rate", 1.0, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE,
+            description="replay speed (× real time; 0 = as fast as possible)",
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e6)]))
+        self.declare_parameter("publish_clock", True, ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description="publish /clock from the recorded log times"))
+        self.declare_parameter("autostart", True, ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description="start publishing at once (False: on start())"))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.plan = ReplayPlan(self.get_parameter("path").value)
+        self.rate = float(self.get_parameter("rate").value)
+        self.publish_clock = bool(self.get_parameter("publish_clock").value)
+        self.published = 0
+        self._next = 0
+        self._last_clock: int | None = None
+        self._started_at: float | None = None
+        self._replay_publishers = {}
+        for channel_id, topic in self.plan.topics.items():
+            if self.publish_clock and topic.name == CLOCK_TOPIC:
+                continue
+            self._replay_publishers[channel_id] = self.create_publisher(
+                message_class(topic.type), topic.name, to_rclpy(topic.qos))
+        self._clock_publisher = None
+        if self.publish_clock:
+            self._clock_publisher = self.create_publisher(
+                ClockMsg, CLOCK_TOPIC, to_rclpy(parse_qos(TOPICS_BY_NAME[CLOCK_TOPIC].qos)))
+        self._timer = self.create_timer(TICK, self._publish_due,
+                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if self.get_parameter("autostart").value:
+            self.start()
+
+    @property
+    def done(self) -> bool:
+        return self._next >= len(self.plan)
+
+    def publishers_by_topic(self):
+        """{topic name: rclpy Publisher} of the replayed topics."""
+        return {self.plan.topics[cid].name: pub for cid, pub in self._replay_publishers.items()}
+
+    def start(self) -> None:
+        if self._started_at is None:
+            self._started_at = time.monotonic()
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        for p in parameters:
+            if p.name == "rate":
+                if not (isinstance(p.value, float) and p.value >= 0):
+                    return SetParametersResult(successful=False,
+                                               reason=f"rate must be >= 0, got {p.value!r}")
+                if hasattr(self, "plan"):
+                    self._rebase(p.value)
+        return SetParametersResult(successful=True)
+
+    def _rebase(self, rate: float) -> None:
+        """Change the rate without jumping: the next message stays due now."""
+        if self._started_at is not None and not self.done and rate > 0:
+            self._started_at = time.monotonic() - self.plan.due(self._next, rate)
+        self.rate = rate
+
+    def _publish_due(self) -> None:
+        if self._started_at is None or self.done:
+            return
+        elapsed = time.monotonic() - self._started_at
+        budget = BATCH
+        while not self.done and budget > 0 and self.plan.due(self._next, self.rate) <= elapsed:
+            channel_id = int(self.plan.scan.channel[self.plan.order[self._next]])
+            topic, log_time, data = self.plan.item(self._next)
+            self._next += 1
+            if self._clock_publisher is not None and (self._last_clock is None
+                                                      or log_time > self._last_clock):
+                clock = ClockMsg()
+                clock.clock.sec, clock.clock.nanosec = divmod(log_time, 1_000_000_000)
+                self._clock_publisher.publish(clock)
+                self._last_clock = log_time
+            publisher = self._replay_publishers.get(channel_id)
+            if publisher is None:
+                continue
+            publisher.publish(data)
+            self.published += 1
+            budget -= 1
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        from rclpy.experimental import EventsExecutor
+
+        node = ReplayNode()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
