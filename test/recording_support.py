@@ -72,6 +72,11 @@ def clock(t: float):
     return msg
 
 
+def diagnostics_time(k: int, n_samples: int) -> float:
+    """Simulation time (s) at which the k-th synthetic diagnostics message is received."""
+    return k * (n_samples - 1) / SAMPLE_RATE / 5
+
+
 def synthetic_messages(n_samples: int = 200):
     """{relative topic name: [message, ...]} with known values for every topic of TOPICS."""
     out = {t.name: [] for t in TOPICS}
@@ -93,8 +98,8 @@ def synthetic_messages(n_samples: int = 200):
         out["stability/orbits"].append(orbits([[k, 0.5, 1.0, 2.0, -1.0, 0.1, 0.2, 0.3, 0.4, 1,
                                                 5.0, 6.0]] * (k + 1)))
     for k, level in enumerate((0, 1, 2, 0, 1)):
-        out["/diagnostics"].append(diagnostics(k * 0.04, level, f"test_node: check {k}",
-                                               f"message {k}"))
+        out["/diagnostics"].append(diagnostics(diagnostics_time(k, n_samples), level,
+                                               f"test_node: check {k}", f"message {k}"))
     return out
 
 
@@ -176,12 +181,14 @@ def write_synthetic_recording(path, n_samples: int = 200, **writer_options):
     items = []
     for t in TOPICS:
         for k, msg in enumerate(messages[t.name]):
-            if hasattr(msg, "header") and t.name != "/diagnostics":
+            if t.name == "/diagnostics":
+                log = int(round(diagnostics_time(k, n_samples) * 1e9))
+            elif hasattr(msg, "header"):
                 log = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
             elif hasattr(msg, "clock"):
                 log = msg.clock.sec * 10**9 + msg.clock.nanosec
             else:
-                log = int((k + 1) * n_samples / SAMPLE_RATE / 4 * 1e9)
+                log = int((k + 1) * (n_samples - 1) / SAMPLE_RATE / 4 * 1e9)
             items.append((log, "/" + t.name.lstrip("/"), t, msg))
     items.sort(key=lambda item: item[0])
     out = []

@@ -22,6 +22,7 @@ import numpy as np
 
 from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS,
                                           TOPICS_BY_NAME, WALL_FRAMES)
+from vehicle_passenger.recording.cdr import joint_state_layout
 from vehicle_passenger.recording.scan import Scan, scan
 from vehicle_passenger.recording.schemas import message_class
 from vehicle_passenger.recording.writer import PARAMETERS_METADATA_NAME
@@ -144,61 +145,6 @@ def _stamp_seconds(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     return (sec * 1_000_000_000 + nsec) / 1e9
 
 
-class _Cursor:
-    """A CDR (little-endian, XCDR1) cursor; alignment is relative to the end of the 4-byte
-    encapsulation header."""
-
-    def __init__(self, data: bytes):
-        if data[:2] != b"\x00\x01":
-            raise ValueError("not little-endian CDR")
-        self.data = data
-        self.pos = 4
-
-    def align(self, n: int) -> None:
-        self.pos += (-(self.pos - 4)) % n
-
-    def u32(self) -> tuple[int, int]:
-        self.align(4)
-        start = self.pos
-        (value,) = struct.unpack_from("<I", self.data, start)
-        self.pos += 4
-        return value, start
-
-    def string(self) -> tuple[bytes, tuple[int, int]]:
-        n, start = self.u32()
-        text = self.data[self.pos:self.pos + n]
-        self.pos += n
-        return text, (start, self.pos)
-
-
-def _joint_state_layout(first: bytes):
-    """Offsets of a JointState's fields: (checked byte ranges, position offset, velocity offset,
-    number of positions, number of velocities, names, minimum length)."""
-    c = _Cursor(first)
-    c.pos = 12  # after the stamp
-    checked = []
-    _, span = c.string()  # frame_id
-    checked.append(span)
-    count, start = c.u32()
-    checked.append((start, start + 4))
-    names = []
-    for _ in range(count):
-        text, span = c.string()
-        names.append(text.rstrip(b"\x00").decode("utf-8"))
-        checked.append(span)
-    offsets = []
-    counts = []
-    for _ in range(3):  # position, velocity, effort
-        n, start = c.u32()
-        checked.append((start, start + 4))
-        if n:
-            c.align(8)
-        offsets.append(c.pos)
-        counts.append(n)
-        c.pos += 8 * n
-    return checked, offsets[0], offsets[1], counts[0], counts[1], tuple(names), c.pos
-
-
 def _decode_joint_states(buf: np.ndarray, raw: bytes, offsets: np.ndarray, lengths: np.ndarray,
                          dtype: np.dtype, joints: tuple[str, ...], topic: str,
                          problems: list[str]) -> np.ndarray:
@@ -206,25 +152,23 @@ def _decode_joint_states(buf: np.ndarray, raw: bytes, offsets: np.ndarray, lengt
     if not len(offsets):
         return out
     first = raw[offsets[0]:offsets[0] + lengths[0]]
-    fields = dtype.names[1:]
     try:
-        checked, pos_off, vel_off, n_pos, n_vel, names, min_len = _joint_state_layout(first)
+        layout = joint_state_layout(first)
     except (ValueError, struct.error) as exc:
         problems.append(f"{topic}: cannot decode JointState ({exc})")
         return out[:0]
-    uniform = (n_pos == len(joints) and n_vel == len(joints) and bool(np.all(lengths >= min_len)))
+    uniform = (layout.names == tuple(joints) and layout.counts[:2] == (2, 2)
+               and bool(np.all(lengths >= layout.size)))
     if uniform:
-        columns = np.concatenate([np.arange(a, b) for a, b in checked])
-        skeleton = buf[offsets[:, None] + columns]
+        skeleton = buf[offsets[:, None] + layout.checked_columns]
         uniform = bool(np.all(skeleton == skeleton[0]))
-    if not uniform:  # mixed layouts: decode each message the ROS way
+    if not uniform:  # other names or mixed layouts: decode each message the ROS way
         return _decode_joint_states_slowly(raw, offsets, lengths, dtype, joints, topic, problems)
-    if names != tuple(joints):
-        problems.append(f"{topic}: joint names {list(names)}, expected {list(joints)}")
     out["t"] = _stamp_seconds(buf, offsets)
-    for k, base in enumerate((pos_off, pos_off + 8, vel_off, vel_off + 8)):
+    starts = (layout.position, layout.position + 8, layout.velocity, layout.velocity + 8)
+    for name, base in zip(dtype.names[1:], starts):
         cols = buf[offsets[:, None] + np.arange(base, base + 8)]
-        out[fields[[0, 1, 2, 3][k]]] = cols.copy().view("<f8")[:, 0]
+        out[name] = cols.copy().view("<f8")[:, 0]
     return out
 
 

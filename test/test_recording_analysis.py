@@ -1,0 +1,138 @@
+"""load() and ``vehicle-passenger analyze`` on synthetic recordings with known content."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from recording_support import run_command, synthetic_messages, write_synthetic_recording
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def test_load_gives_the_written_values_as_numpy_arrays(tmp_path):
+    from vehicle_passenger.recording import load
+
+    path = tmp_path / "rec.mcap"
+    write_synthetic_recording(path, 300)
+    messages = synthetic_messages(300)
+    rec = load(path, progress=False)
+    assert rec.complete and not rec.problems and not rec.gaps
+    for attribute, topic, fields in (("road", "terrain/road", ("y1", "y2", "dy1", "dy2")),
+                                     ("chassis", "vehicle/state", ("x", "psi", "dx", "dpsi")),
+                                     ("passenger", "passenger/state",
+                                      ("Theta", "theta", "dTheta", "dtheta"))):
+        array = getattr(rec, attribute)
+        sent = messages[topic]
+        assert len(array) == len(sent) == rec.counts["/" + topic]
+        np.testing.assert_array_equal(array["t"], [m.header.stamp.sec + m.header.stamp.nanosec
+                                                   / 1e9 for m in sent])
+        for k, name in enumerate(fields):
+            source = [(m.position if k < 2 else m.velocity)[k % 2] for m in sent]
+            np.testing.assert_array_equal(array[name], source)
+    impacts = messages["passenger/impacts"]
+    assert list(rec.impacts["wall"]) == [m.header.frame_id for m in impacts]
+    np.testing.assert_array_equal(rec.impacts["velocity_before"], [m.vector.x for m in impacts])
+    np.testing.assert_array_equal(rec.impacts["velocity_after"], [m.vector.y for m in impacts])
+    np.testing.assert_array_equal(rec.impacts["energy"], [m.vector.z for m in impacts])
+    assert list(rec.diagnostics["level"]) == [m.status[0].level[0]
+                                              for m in messages["/diagnostics"]]
+    assert [o.rows.shape for o in rec.orbits] == [(1, 12), (2, 12), (3, 12)]
+    assert rec.orbits[0].columns[0] == "t_i" and rec.orbits[2].rows[0, 10] == 5.0
+    assert rec.parameters["bar_length"] == 0.6
+    assert rec.duration == pytest.approx(0.299)
+
+
+def test_gaps_in_a_sample_stream_are_found(tmp_path):
+    from rclpy.serialization import serialize_message
+
+    from recording_support import joint_state
+    from vehicle_passenger.interfaces import ROAD_JOINTS
+    from vehicle_passenger.recording import load
+    from vehicle_passenger.recording.qos import parse_qos
+    from vehicle_passenger.recording.writer import RecordingWriter
+
+    path = tmp_path / "gappy.mcap"
+    kept = [i for i in range(1000) if not (100 <= i < 105 or i == 700)]
+    with RecordingWriter(path) as writer:
+        writer.add_topic("/terrain/road", "sensor_msgs/msg/JointState", parse_qos("reliable"))
+        for i in kept:
+            writer.write("/terrain/road", serialize_message(
+                joint_state(i / 1000.0, ROAD_JOINTS, (0, 0), (0, 0))), i * 1_000_000)
+    gaps = load(path, progress=False).gaps
+    assert [(g.topic, g.missing) for g in gaps] == [("terrain/road", 5), ("terrain/road", 1)]
+    assert gaps[0].start == pytest.approx(0.099) and gaps[0].end == pytest.approx(0.105)
+
+
+def test_analyze_writes_the_impact_table_plots_and_json(tmp_path, capsys):
+    from vehicle_passenger.model import load_parameters
+
+    path = tmp_path / "rec.mcap"
+    write_synthetic_recording(path, 300)
+    impacts = synthetic_messages(300)["passenger/impacts"]
+    out = tmp_path / "out"
+    assert run_command(["analyze", str(path), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert {"file", "complete", "duration", "topics", "samples", "gaps", "impacts", "warnings",
+            "problems", "parameters", "outputs"} <= set(summary)
+    assert summary["samples"] == {"road": 300, "chassis": 300, "passenger": 300}
+    assert summary["impacts"]["total"] == 10
+    assert summary["impacts"]["per_wall"] == {"front_wall": 5, "rear_wall": 5}
+    assert summary["impacts"]["max_velocity"] == max(abs(m.vector.x) for m in impacts)
+    assert summary["impacts"]["max_energy"] == max(m.vector.z for m in impacts)
+    assert [(w["level"], w["count"]) for w in summary["warnings"]] == [
+        ("WARN", 1), ("ERROR", 1), ("WARN", 1)]
+    assert summary["parameters"]["source"].startswith("the recording")
+    params = load_parameters()
+    assert summary["parameters"]["front_wall_angle"] == pytest.approx(math.asin(0.5 / 0.6))
+    with open(out / "impacts.csv", newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == len(impacts)
+    for row, msg in zip(rows, impacts):
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
+        assert float(row["time_s"]) == t and row["wall"] == msg.header.frame_id
+        assert float(row["velocity_before_rad_s"]) == msg.vector.x
+        assert float(row["velocity_after_rad_s"]) == msg.vector.y
+        assert float(row["energy_J"]) == msg.vector.z
+        assert float(row["phase_rad"]) == pytest.approx(
+            math.fmod(2 * math.pi * params.speed / params.wavelength * t, 2 * math.pi))
+    for name in ("theta_time_histories.png", "phase_plane.png", "impact_phase_velocity.png",
+                 "diagnostics_levels.png"):
+        data = (out / name).read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 10_000, name
+    assert set(summary["outputs"]) == {"impacts_csv", "time_histories", "phase_plane",
+                                       "impact_phase", "diagnostics"}
+
+
+def test_analyze_text_summary_and_command_line_parameters(tmp_path, capsys):
+    path = tmp_path / "rec.mcap"
+    write_synthetic_recording(path, 100)
+    assert run_command(["analyze", str(path), "--out", str(tmp_path / "o"),
+                        "--set", "front_wall=0.4"]) == 0
+    text = capsys.readouterr().out
+    assert "impacts: 10 (front_wall 5, rear_wall 5)" in text
+    assert "gaps: none" in text and "parameters: from the command line" in text
+    assert run_command(["analyze", str(tmp_path / "missing.mcap")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    assert run_command(["analyze", str(path), "--set", "front_wall=-1"]) == 2
+    assert "front_wall" in capsys.readouterr().err
+
+
+def test_model_recording_analyses_like_the_simulation(tmp_path):
+    """A recording synthesised from the offline model: the analysis finds its impacts."""
+    from vehicle_passenger.analysis.synthetic import write_model_recording
+    from vehicle_passenger.model import load_parameters, simulate
+    from vehicle_passenger.recording import load
+
+    params = load_parameters()
+    drive = write_model_recording(tmp_path / "drive.mcap", params, 5.0)
+    rec = load(drive.path, progress=False)
+    result = simulate(params, 0.0, 0.0, 0.0, 5.0)
+    assert len(rec.passenger) == 5001 and not rec.gaps
+    np.testing.assert_allclose(rec.impacts["time"], [i.time for i in result.impacts], atol=1e-9)
+    assert rec.passenger["Theta"].max() <= params.front_wall_angle + 1e-12
+    assert rec.passenger["Theta"].min() >= params.rear_wall_angle - 1e-12

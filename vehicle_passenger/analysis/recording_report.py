@@ -1,0 +1,294 @@
+"""Analysis of a recording: summary, impact table (CSV) and plots (PNG, matplotlib Agg).
+
+* :func:`summarize` -> a JSON-ready dict: duration, samples per stream, gaps, impacts per wall,
+  the largest impact velocity and energy, the warnings/errors seen on ``/diagnostics``;
+* :func:`write_impacts_csv`: one row per impact (time s, wall, velocity before/after rad/s,
+  energy J, excitation phase rad);
+* plots: Θ and Θ̇ over time with the walls Θ_r1 = asin(a1/L), Θ_r2 = −asin(a2/L) and the
+  impacts; the phase plane (Θ, Θ̇) as the paper's Figs. 6–7; impact phase ωt mod 2π and impact
+  velocity over time (ω = 2πv/B); diagnostics levels over time.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vehicle_passenger.interfaces import WALL_FRAMES
+from vehicle_passenger.model.parameters import Parameters
+from vehicle_passenger.recording.reader import Recording
+
+LEVEL_NAMES = {0: "OK", 1: "WARN", 2: "ERROR", 3: "STALE"}
+WALL_COLOURS = {WALL_FRAMES[1]: "tab:red", WALL_FRAMES[2]: "tab:blue"}
+#: Streams of the summary's ``samples``: Recording attribute -> topic.
+SAMPLE_ATTRIBUTES = {"road": "terrain/road", "chassis": "vehicle/state",
+                     "passenger": "passenger/state"}
+IMPACTS_CSV = "impacts.csv"
+PLOT_FILES = {"time_histories": "theta_time_histories.png", "phase_plane": "phase_plane.png",
+              "impact_phase": "impact_phase_velocity.png", "diagnostics": "diagnostics_levels.png"}
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """What :func:`analyze` produced: the summary and the files written."""
+
+    summary: dict
+    files: dict[str, Path]
+
+
+def impact_phase(times: np.ndarray, params: Parameters) -> np.ndarray:
+    """Excitation phase ωt mod 2π (rad) of the times ``t`` (s), ω = 2πv/B."""
+    return np.mod(params.omega * np.asarray(times, dtype=float), 2.0 * math.pi)
+
+
+def summarize(rec: Recording, params: Parameters, parameters_source: str) -> dict:
+    """The summary document (JSON-ready; also what ``analyze --json`` prints)."""
+    impacts = rec.impacts
+    per_wall = {name: int(np.count_nonzero(impacts["wall"] == name))
+                for name in WALL_FRAMES.values()}
+    other = int(len(impacts) - sum(per_wall.values()))
+    if other:
+        per_wall["other"] = other
+    warnings = Counter()  # (status name, level) -> statuses seen
+    first_seen: dict[tuple, tuple[float, str]] = {}
+    last_seen: dict[tuple, tuple[float, str]] = {}
+    for row in rec.diagnostics:
+        if row["level"] >= 1:
+            key = (str(row["name"]), int(row["level"]))
+            warnings[key] += 1
+            first_seen.setdefault(key, (float(row["t"]), str(row["message"])))
+            last_seen[key] = (float(row["t"]), str(row["message"]))
+    return {
+        "file": str(rec.path),
+        "complete": bool(rec.complete),
+        "duration": rec.duration,
+        "topics": rec.counts,
+        "samples": {name: int(len(getattr(rec, name))) for name in SAMPLE_ATTRIBUTES},
+        "gaps": [{"topic": g.topic, "start": g.start, "end": g.end, "missing": g.missing}
+                 for g in rec.gaps],
+        "missing_samples": int(sum(g.missing for g in rec.gaps)),
+        "impacts": {
+            "total": int(len(impacts)),
+            "per_wall": per_wall,
+            "max_velocity": (float(np.max(np.abs(impacts["velocity_before"])))
+                             if len(impacts) else None),
+            "max_energy": float(np.max(impacts["energy"])) if len(impacts) else None,
+        },
+        "warnings": [{"name": key[0], "level": LEVEL_NAMES.get(key[1], str(key[1])),
+                      "count": count, "first_time": first_seen[key][0],
+                      "first_message": first_seen[key][1], "last_time": last_seen[key][0],
+                      "last_message": last_seen[key][1]}
+                     for key, count in sorted(warnings.items(),
+                                              key=lambda kv: first_seen[kv[0]][0])],
+        "orbit_messages": len(rec.orbits),
+        "problems": list(rec.problems),
+        "parameters": {"source": parameters_source, "bar_length": params.bar_length,
+                       "front_wall": params.front_wall, "rear_wall": params.rear_wall,
+                       "front_wall_angle": params.front_wall_angle,
+                       "rear_wall_angle": params.rear_wall_angle, "omega": params.omega},
+    }
+
+
+def write_impacts_csv(rec: Recording, params: Parameters, path: Path) -> None:
+    """The impact table: time_s, wall, velocity_before_rad_s, velocity_after_rad_s, energy_J,
+    phase_rad (ωt mod 2π)."""
+    phases = impact_phase(rec.impacts["time"], params)
+    with open(path, "w", newline="", encoding="utf-8") as stream:
+        out = csv.writer(stream)
+        out.writerow(["time_s", "wall", "velocity_before_rad_s", "velocity_after_rad_s",
+                      "energy_J", "phase_rad"])
+        for row, phase in zip(rec.impacts, phases):
+            out.writerow([repr(float(row["time"])), str(row["wall"]),
+                          repr(float(row["velocity_before"])), repr(float(row["velocity_after"])),
+                          repr(float(row["energy"])), repr(float(phase))])
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _walls(ax, params: Parameters, horizontal: bool) -> None:
+    line = ax.axhline if horizontal else ax.axvline
+    line(params.front_wall_angle, color=WALL_COLOURS["front_wall"], ls="--", lw=1,
+         label=f"front wall $\\Theta_{{r1}}$ = {params.front_wall_angle:.3f} rad")
+    line(params.rear_wall_angle, color=WALL_COLOURS["rear_wall"], ls="--", lw=1,
+         label=f"rear wall $\\Theta_{{r2}}$ = {params.rear_wall_angle:.3f} rad")
+
+
+def _impact_angle(rec: Recording, params: Parameters) -> np.ndarray:
+    return np.where(rec.impacts["wall"] == "front_wall", params.front_wall_angle,
+                    params.rear_wall_angle)
+
+
+def plot_time_histories(rec: Recording, params: Parameters, path: Path) -> None:
+    plt = _pyplot()
+    p = rec.passenger
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), constrained_layout=True)
+    top.plot(p["t"], p["Theta"], lw=0.7, color="black", label=r"$\Theta$")
+    _walls(top, params, horizontal=True)
+    bottom.plot(p["t"], p["dTheta"], lw=0.7, color="black", label="$\\dot\\Theta$")
+    for wall, colour in WALL_COLOURS.items():
+        hits = rec.impacts[rec.impacts["wall"] == wall]
+        if len(hits):
+            top.plot(hits["time"], _impact_angle(rec, params)[rec.impacts["wall"] == wall], "o",
+                     ms=3, color=colour, label=f"impacts, {wall.replace('_', ' ')}")
+            bottom.plot(hits["time"], hits["velocity_before"], "v", ms=3, color=colour,
+                        label=f"$\\dot\\Theta$ before, {wall.replace('_', ' ')}")
+            bottom.plot(hits["time"], hits["velocity_after"], "^", ms=3, color=colour,
+                        mfc="none", label=f"$\\dot\\Theta$ after, {wall.replace('_', ' ')}")
+    top.set_ylabel(r"$\Theta$ (rad)")
+    bottom.set_ylabel("$\\dot\\Theta$ (rad/s)")
+    bottom.set_xlabel("simulation time t (s)")
+    top.set_title(f"Passenger relative angle — {rec.path.name}")
+    top.legend(loc="upper right", fontsize=7)
+    bottom.legend(loc="upper right", fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_phase_plane(rec: Recording, params: Parameters, path: Path) -> None:
+    plt = _pyplot()
+    p = rec.passenger
+    fig, ax = plt.subplots(figsize=(7, 6), constrained_layout=True)
+    n = len(p)
+    tail = n - max(1, n // 10) if n else 0
+    ax.plot(p["Theta"][:tail + 1], p["dTheta"][:tail + 1], lw=0.4, color="0.7",
+            label="trajectory")
+    ax.plot(p["Theta"][tail:], p["dTheta"][tail:], lw=0.9, color="black",
+            label="last 10 % of the recording")
+    _walls(ax, params, horizontal=False)
+    for wall, colour in WALL_COLOURS.items():
+        mask = rec.impacts["wall"] == wall
+        if np.any(mask):
+            angle = _impact_angle(rec, params)[mask]
+            ax.plot(angle, rec.impacts["velocity_before"][mask], "v", ms=4, color=colour,
+                    label=f"before impact, {wall.replace('_', ' ')}")
+            ax.plot(angle, rec.impacts["velocity_after"][mask], "^", ms=4, color=colour,
+                    mfc="none", label=f"after impact, {wall.replace('_', ' ')}")
+    ax.set_xlabel(r"$\Theta$ (rad)")
+    ax.set_ylabel("$\\dot\\Theta$ (rad/s)")
+    ax.set_title(r"Phase plane ($\Theta$, $\dot\Theta$) (cf. the paper's Figs. 6–7)")
+    ax.legend(loc="best", fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_impact_phase(rec: Recording, params: Parameters, path: Path) -> None:
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), constrained_layout=True)
+    phases = impact_phase(rec.impacts["time"], params)
+    for wall, colour in WALL_COLOURS.items():
+        mask = rec.impacts["wall"] == wall
+        label = wall.replace("_", " ")
+        top.plot(rec.impacts["time"][mask], phases[mask], ".", ms=4, color=colour, label=label)
+        bottom.plot(rec.impacts["time"][mask], rec.impacts["velocity_before"][mask], ".", ms=4,
+                    color=colour, label=f"{label}: $\\dot\\Theta$ before")
+    top.set_ylim(0, 2 * math.pi)
+    top.set_yticks([0, math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi],
+                   ["0", "π/2", "π", "3π/2", "2π"])
+    top.set_ylabel("impact phase ωt mod 2π (rad)")
+    bottom.set_ylabel("impact velocity $\\dot\\Theta^-$ (rad/s)")
+    bottom.set_xlabel("simulation time t (s)")
+    top.set_title(f"Impacts: phase (ω = {params.omega:.4g} rad/s) and velocity")
+    if len(rec.impacts):
+        top.legend(loc="upper right", fontsize=7)
+        bottom.legend(loc="upper right", fontsize=7)
+    else:
+        top.text(0.5, 0.5, "no impacts recorded", transform=top.transAxes, ha="center")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_diagnostics(rec: Recording, path: Path) -> None:
+    plt = _pyplot()
+    d = rec.diagnostics
+    names = sorted(set(str(n) for n in d["name"]))
+    fig, ax = plt.subplots(figsize=(10, 1.5 + 0.5 * max(1, len(names))), constrained_layout=True)
+    colours = {0: "tab:green", 1: "tab:orange", 2: "tab:red", 3: "tab:gray"}
+    for k, name in enumerate(names):
+        rows = d[d["name"] == name]
+        for level, colour in colours.items():
+            sel = rows[rows["level"] == level]
+            if len(sel):
+                ax.plot(sel["t"], np.full(len(sel), k) + 0.12 * (level - 1), "s", ms=4,
+                        color=colour, label=LEVEL_NAMES[level])
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    if unique:
+        ax.legend(unique.values(), unique.keys(), loc="upper right", fontsize=7)
+    else:
+        ax.text(0.5, 0.5, "no diagnostics recorded", transform=ax.transAxes, ha="center")
+    ax.set_yticks(range(len(names)), names, fontsize=7)
+    ax.set_ylim(-0.6, max(1, len(names)) - 0.4)
+    ax.set_xlabel("simulation time of receipt (s)")
+    ax.set_title("Diagnostics levels (OK / WARN / ERROR / STALE) per status")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def analyze(rec: Recording, params: Parameters, out_dir: str | Path,
+            parameters_source: str = "given") -> Analysis:
+    """Write the CSV and the plots into ``out_dir`` (created) and return the summary."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"impacts_csv": out / IMPACTS_CSV}
+    write_impacts_csv(rec, params, files["impacts_csv"])
+    for key, name in PLOT_FILES.items():
+        files[key] = out / name
+    plot_time_histories(rec, params, files["time_histories"])
+    plot_phase_plane(rec, params, files["phase_plane"])
+    plot_impact_phase(rec, params, files["impact_phase"])
+    plot_diagnostics(rec, files["diagnostics"])
+    summary = summarize(rec, params, parameters_source)
+    summary["outputs"] = {key: str(path) for key, path in files.items()}
+    return Analysis(summary, files)
+
+
+def summary_text(summary: dict) -> str:
+    """The summary in words (what ``analyze`` prints without ``--json``)."""
+    lines = [f"recording: {summary['file']} "
+             f"({'complete' if summary['complete'] else 'truncated: recovered what was readable'})",
+             f"duration: {summary['duration']:.3f} s of simulation time"]
+    lines.append("samples: " + ", ".join(f"{topic} {count}"
+                                         for topic, count in summary["topics"].items()))
+    gaps = summary["gaps"]
+    if gaps:
+        lines.append(f"gaps: {len(gaps)} ({summary['missing_samples']} samples missing)")
+        for g in gaps[:10]:
+            lines.append(f"  {g['topic']}: {g['start']:.6f} s -> {g['end']:.6f} s "
+                         f"({g['missing']} missing)")
+        if len(gaps) > 10:
+            lines.append(f"  ... and {len(gaps) - 10} more")
+    else:
+        lines.append("gaps: none")
+    imp = summary["impacts"]
+    walls = ", ".join(f"{k} {v}" for k, v in imp["per_wall"].items())
+    if imp["total"]:
+        lines.append(f"impacts: {imp['total']} ({walls}); max velocity "
+                     f"{imp['max_velocity']:.6g} rad/s; max energy {imp['max_energy']:.6g} J")
+    else:
+        lines.append("impacts: none")
+    if summary["warnings"]:
+        lines.append("warnings seen:")
+        for w in summary["warnings"]:
+            lines.append(f"  {w['level']} {w['name']}: x{w['count']} from {w['first_time']:.3f} s "
+                         f"({w['first_message']}) to {w['last_time']:.3f} s "
+                         f"({w['last_message']})")
+    else:
+        lines.append("warnings seen: none")
+    for problem in summary["problems"]:
+        lines.append(f"note: {problem}")
+    lines.append(f"parameters: from {summary['parameters']['source']}")
+    if "outputs" in summary:
+        lines.append("wrote: " + ", ".join(summary["outputs"].values()))
+    return "\n".join(lines)
