@@ -29,6 +29,7 @@ WALL_COLOURS = {WALL_FRAMES[1]: "tab:red", WALL_FRAMES[2]: "tab:blue"}
 SAMPLE_ATTRIBUTES = {"road": "terrain/road", "chassis": "vehicle/state",
                      "passenger": "passenger/state"}
 IMPACTS_CSV = "impacts.csv"
+MAX_BACKGROUND_POINTS = 100_000
 PLOT_FILES = {"time_histories": "theta_time_histories.png", "phase_plane": "phase_plane.png",
               "impact_phase": "impact_phase_velocity.png", "diagnostics": "diagnostics_levels.png"}
 
@@ -162,8 +163,10 @@ def plot_phase_plane(rec: Recording, params: Parameters, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 6), constrained_layout=True)
     n = len(p)
     tail = n - max(1, n // 10) if n else 0
-    ax.plot(p["Theta"][:tail + 1], p["dTheta"][:tail + 1], lw=0.4, color="0.7",
-            label="trajectory")
+    # The grey background trajectory is drawn from at most ~MAX_BACKGROUND_POINTS samples.
+    stride = max(1, (tail + 1) // MAX_BACKGROUND_POINTS)
+    ax.plot(p["Theta"][:tail + 1:stride], p["dTheta"][:tail + 1:stride], lw=0.4, color="0.7",
+            label="trajectory" + (f" (every {stride}th sample)" if stride > 1 else ""))
     ax.plot(p["Theta"][tail:], p["dTheta"][tail:], lw=0.9, color="black",
             label="last 10 % of the recording")
     _walls(ax, params, horizontal=False)

@@ -22,8 +22,8 @@ import numpy as np
 
 from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS,
                                           TOPICS_BY_NAME, WALL_FRAMES)
-from vehicle_passenger.recording.cdr import joint_state_layout
-from vehicle_passenger.recording.scan import Scan, scan
+from vehicle_passenger.recording.cdr import STAMP_OFFSET, joint_state_layout
+from vehicle_passenger.recording.scan import Scan, byte_rows, scan
 from vehicle_passenger.recording.schemas import message_class
 from vehicle_passenger.recording.writer import PARAMETERS_METADATA_NAME
 
@@ -137,21 +137,13 @@ def _seconds(ns: np.ndarray | int) -> Any:
     return np.asarray(ns, dtype=np.int64) / 1e9
 
 
-def _stamp_seconds(buf: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """header.stamp (int32 sec, uint32 nanosec right after the 4-byte CDR header), in s."""
-    raw = buf[offsets[:, None] + np.arange(4, 12)]
-    sec = raw[:, :4].copy().view("<i4")[:, 0].astype(np.int64)
-    nsec = raw[:, 4:].copy().view("<u4")[:, 0].astype(np.int64)
-    return (sec * 1_000_000_000 + nsec) / 1e9
-
-
-def _decode_joint_states(buf: np.ndarray, raw: bytes, offsets: np.ndarray, lengths: np.ndarray,
+def _decode_joint_states(raw, offsets: np.ndarray, lengths: np.ndarray,
                          dtype: np.dtype, joints: tuple[str, ...], topic: str,
                          problems: list[str]) -> np.ndarray:
     out = np.zeros(len(offsets), dtype=dtype)
     if not len(offsets):
         return out
-    first = raw[offsets[0]:offsets[0] + lengths[0]]
+    first = bytes(raw[offsets[0]:offsets[0] + lengths[0]])
     try:
         layout = joint_state_layout(first)
     except (ValueError, struct.error) as exc:
@@ -160,15 +152,20 @@ def _decode_joint_states(buf: np.ndarray, raw: bytes, offsets: np.ndarray, lengt
     uniform = (layout.names == tuple(joints) and layout.counts[:2] == (2, 2)
                and bool(np.all(lengths >= layout.size)))
     if uniform:
-        skeleton = buf[offsets[:, None] + layout.checked_columns]
-        uniform = bool(np.all(skeleton == skeleton[0]))
+        rows = byte_rows(raw, offsets, layout.size)
+        uniform = all(bool(np.all(rows[:, a:b] == rows[0, a:b])) for a, b in layout.checked)
     if not uniform:  # other names or mixed layouts: decode each message the ROS way
         return _decode_joint_states_slowly(raw, offsets, lengths, dtype, joints, topic, problems)
-    out["t"] = _stamp_seconds(buf, offsets)
+
+    def column(start: int, dtype: str) -> np.ndarray:
+        width = np.dtype(dtype).itemsize
+        return np.ascontiguousarray(rows[:, start:start + width]).view(dtype)[:, 0]
+
+    sec = column(STAMP_OFFSET, "<i4").astype(np.int64)
+    out["t"] = (sec * 1_000_000_000 + column(STAMP_OFFSET + 4, "<u4")) / 1e9
     starts = (layout.position, layout.position + 8, layout.velocity, layout.velocity + 8)
     for name, base in zip(dtype.names[1:], starts):
-        cols = buf[offsets[:, None] + np.arange(base, base + 8)]
-        out[name] = cols.copy().view("<f8")[:, 0]
+        out[name] = column(base, "<f8")
     return out
 
 
@@ -178,7 +175,7 @@ def _decode_joint_states_slowly(raw, offsets, lengths, dtype, joints, topic, pro
 
     rows = []
     for off, n in zip(offsets, lengths):
-        msg = deserialize_message(raw[off:off + n], JointState)
+        msg = deserialize_message(bytes(raw[off:off + n]), JointState)
         if tuple(msg.name) != tuple(joints) or len(msg.position) < 2 or len(msg.velocity) < 2:
             problems.append(f"{topic}: skipped a message with joints {list(msg.name)}")
             continue
@@ -238,7 +235,6 @@ def load(path: str | Path, progress: bool = True) -> Recording:
 def recording_from_scan(result: Scan) -> Recording:
     """Build a :class:`Recording` from a :func:`~vehicle_passenger.recording.scan.scan`."""
     problems = list(result.problems)
-    buf = np.frombuffer(result.buffer, dtype=np.uint8)
     order = np.argsort(result.log_time, kind="stable")
     topics: dict[str, TopicSummary] = {}
     by_name: dict[str, np.ndarray] = {}
@@ -263,7 +259,7 @@ def recording_from_scan(result: Scan) -> Recording:
     gaps: list[Gap] = []
     for relative, (attribute, dtype, joints) in SAMPLE_STREAMS.items():
         idx = indices(relative)
-        values = _decode_joint_states(buf, result.buffer, result.offset[idx], result.length[idx],
+        values = _decode_joint_states(result.buffer, result.offset[idx], result.length[idx],
                                       dtype, joints, relative, problems)
         values = values[np.argsort(values["t"], kind="stable")]
         arrays[attribute] = values

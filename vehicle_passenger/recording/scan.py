@@ -9,6 +9,8 @@ sequence, log and publish time (ns) and where its CDR bytes are in :attr:`Scan.b
 
 from __future__ import annotations
 
+import gc
+import os
 import struct
 import sys
 import zlib
@@ -22,8 +24,9 @@ MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 1, 2, 3, 4, 5, 6
 OP_METADATA, OP_DATA_END = 0x0C, 0x0F
 
+#: Zero bytes after the file's bytes in :attr:`Scan.buffer`.
+PADDING = 16
 _RECORD = struct.Struct("<BQ")
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
 
@@ -56,7 +59,7 @@ class Scan:
     """
 
     path: Path
-    buffer: bytes
+    buffer: bytes | bytearray  # the file's bytes (+ decompressed chunks), then PADDING zeros
     profile: str = ""
     library: str = ""
     schemas: dict[int, SchemaRecord] = field(default_factory=dict)
@@ -76,7 +79,7 @@ class Scan:
     def data(self, index: int) -> bytes:
         """The CDR bytes of message ``index``."""
         start = int(self.offset[index])
-        return self.buffer[start:start + int(self.length[index])]
+        return bytes(self.buffer[start:start + int(self.length[index])])
 
     def messages(self) -> Iterator[tuple[ChannelRecord, int, int, int, bytes]]:
         """(channel, sequence, log_time, publish_time, data) of every message, in file order."""
@@ -149,15 +152,44 @@ def _decompress(compression: str, data: bytes, size: int) -> bytes:
 def scan(path: str | Path, *, progress: Callable[[int], None] | None = None) -> Scan:
     """Scan ``path`` (see the module docstring).  ``progress(bytes_done)`` is called per chunk."""
     path = Path(path)
-    data = path.read_bytes()
+    data = _read_padded(path)
     result = Scan(path=path, buffer=data)
+    enabled = gc.isenabled()
+    gc.disable()  # millions of small tuples: the cyclic collector would rescan the lists
+    try:
+        _scan_records(data, len(data) - PADDING, result, progress)
+    finally:
+        if enabled:
+            gc.enable()
+    return result
+
+
+def _read_padded(path: Path) -> bytearray:
+    """The file's bytes followed by PADDING zero bytes (so fixed-size reads near the end of the
+    last message stay inside the buffer)."""
+    with open(path, "rb") as stream:
+        size = os.fstat(stream.fileno()).st_size
+        data = bytearray(size + PADDING)
+        view = memoryview(data)
+        done = 0
+        while done < size:
+            n = stream.readinto(view[done:size])
+            if not n:
+                break
+            done += n
+    if done < size:
+        del data[done:size]
+    return data
+
+
+def _scan_records(data, size: int, result: Scan, progress) -> None:
+    path = result.path
     if not data.startswith(MAGIC):
         result.problems.append(f"{path}: not an MCAP file (bad magic)")
-        return result
-    size = len(data)
+        return
     extra: list[bytes] = []  # decompressed chunk contents, appended after the file bytes
     extra_size = size
-    cols = ([], [], [], [], [], [])  # channel, sequence, log, publish, offset, length
+    positions: list[int] = []  # where each message record starts in the final buffer
     pos = len(MAGIC)
     while True:
         if pos + 9 > size:
@@ -180,7 +212,7 @@ def scan(path: str | Path, *, progress: Callable[[int], None] | None = None) -> 
                 record = _channel(data, body)
                 result.channels[record.id] = record
             elif opcode == OP_MESSAGE:
-                _read_records(data, pos, end, 0, result, cols)
+                _read_records(data, pos, end, 0, result, positions)
             elif opcode == OP_METADATA:
                 name, p = _string(data, body)
                 values, _ = _string_map(data, p)
@@ -202,7 +234,7 @@ def scan(path: str | Path, *, progress: Callable[[int], None] | None = None) -> 
                     if compression:
                         extra.append(records)
                         extra_size += len(records)
-                    _read_records(records, start, stop, base, result, cols)
+                    _read_records(records, start, stop, base, result, positions)
                     result.chunks += 1
                 if progress is not None:
                     progress(end)
@@ -217,34 +249,37 @@ def scan(path: str | Path, *, progress: Callable[[int], None] | None = None) -> 
         result.valid_end = end
         pos = end
     if extra:
-        result.buffer = data + b"".join(extra)
-    result.channel = np.asarray(cols[0], dtype=np.uint16)
-    result.sequence = np.asarray(cols[1], dtype=np.uint32)
-    result.log_time = np.asarray(cols[2], dtype=np.int64)
-    result.publish_time = np.asarray(cols[3], dtype=np.int64)
-    result.offset = np.asarray(cols[4], dtype=np.int64)
-    result.length = np.asarray(cols[5], dtype=np.int64)
-    return result
+        result.buffer = bytes(data[:size]) + b"".join(extra) + bytes(PADDING)
+    _message_columns(result, positions)
 
 
-def _read_records(buf, pos: int, end: int, base: int, result: Scan, cols) -> None:
-    """The Schema, Channel and Message records in ``buf[pos:end]`` (a chunk's records)."""
-    channel, sequence, log, publish, offset, length = (c.append for c in cols)
-    unpack_message = _MESSAGE_HEAD.unpack_from
+def _message_columns(result: Scan, positions: list[int]) -> None:
+    """Fill the message columns from the message records' start positions (vectorised)."""
+    heads = byte_rows(result.buffer, np.asarray(positions, dtype=np.int64), 31)
+
+    def column(a: int, b: int, dtype: str) -> np.ndarray:
+        return np.ascontiguousarray(heads[:, a:b]).view(dtype)[:, 0]
+
+    result.channel = column(9, 11, "<u2").astype(np.uint16)
+    result.sequence = column(11, 15, "<u4").astype(np.uint32)
+    result.log_time = column(15, 23, "<u8").astype(np.int64)
+    result.publish_time = column(23, 31, "<u8").astype(np.int64)
+    result.length = column(1, 9, "<u8").astype(np.int64) - 22
+    result.offset = np.asarray(positions, dtype=np.int64) + 31
+
+
+def _read_records(buf, pos: int, end: int, base: int, result: Scan, positions) -> None:
+    """The Schema, Channel and Message records in ``buf[pos:end]`` (a chunk's records); message
+    records are only located (``positions``, offset by ``base``)."""
+    append = positions.append
     unpack_record = _RECORD.unpack_from
     while pos + 9 <= end:
-        if buf[pos] == OP_MESSAGE and pos + 31 <= end:
-            _, n, ch, seq, lt, pt = unpack_message(buf, pos)
-            channel(ch)
-            sequence(seq)
-            log(lt)
-            publish(pt)
-            offset(base + pos + 31)
-            length(n - 22)
-            pos += 9 + n
-            continue
         opcode, n = unpack_record(buf, pos)
-        if opcode == OP_SCHEMA:
+        if opcode == OP_MESSAGE:
+            if n < 22:
+                raise ValueError("message record too short")
+            append(base + pos)
+        elif opcode == OP_SCHEMA:
             record = _schema(buf, pos + 9)
             result.schemas[record.id] = record
         elif opcode == OP_CHANNEL:
@@ -253,6 +288,15 @@ def _read_records(buf, pos: int, end: int, base: int, result: Scan, cols) -> Non
         pos += 9 + n
     if pos != end:
         raise ValueError("records overrun their chunk")
+
+
+def byte_rows(buffer, offsets: np.ndarray, size: int) -> np.ndarray:
+    """``buffer[o:o + size]`` for every o of ``offsets``, as one (len(offsets), size) uint8 array
+    (a row gather over a sliding-window view: no per-message Python work)."""
+    data = np.frombuffer(buffer, dtype=np.uint8)
+    if len(data) < size:
+        return np.zeros((0, size), dtype=np.uint8)
+    return np.lib.stride_tricks.sliding_window_view(data, size)[offsets]
 
 
 def is_interactive() -> bool:
