@@ -26,6 +26,8 @@ setup(
     entry_points={
         "console_scripts": [
             "vehicle-passenger = vehicle_passenger.cli:main",
+            "recorder_node = vehicle_passenger.nodes.recorder_node:main",
+            "replay_node = vehicle_passenger.nodes.replay_node:main",
         ],
     },
 )

@@ -116,3 +116,42 @@ def test_sigkilled_recorder_node_keeps_everything_older_than_chunk_interval(ros_
     assert not report.was_complete
     assert report.per_topic["/terrain/road"] == 300
     _check_road_prefix(load(fixed, progress=False).road, 300)
+
+
+def test_sigint_closes_the_recording_properly(ros_context, tmp_path):
+    import rclpy
+    from mcap.reader import make_reader
+    from rclpy.experimental import EventsExecutor
+    from sensor_msgs.msg import JointState
+
+    from vehicle_passenger.interfaces import ROAD_JOINTS, TOPICS_BY_NAME
+    from vehicle_passenger.recording import load
+    from vehicle_passenger.recording.qos import parse_qos, to_rclpy
+
+    path = tmp_path / "clean.mcap"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "vehicle_passenger.nodes.recorder_node", "--ros-args",
+         "-p", f"path:={path}", "-p", "chunk_interval:=0.2"],
+        env=_env(ROS_DOMAIN_ID=str(ros_context.get_domain_id())))
+    node = rclpy.create_node("clean_source", context=ros_context)
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(node)
+    try:
+        topic = TOPICS_BY_NAME["terrain/road"]
+        publisher = node.create_publisher(JointState, topic.name, to_rclpy(parse_qos(topic.qos)))
+        assert spin_until(executor, lambda: publisher.get_subscription_count() > 0, 30.0)
+        for i in range(50):
+            publisher.publish(joint_state(i / 1000.0, ROAD_JOINTS, (i, -i), (2.0 * i, 0.5)))
+        assert spin_until(executor, lambda: path.exists() and len(
+            load(path, progress=False).road) == 50, 20.0)
+    finally:
+        child.send_signal(signal.SIGINT)
+        child.wait(timeout=30)
+        executor.shutdown()
+        node.destroy_node()
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        assert reader.get_summary().statistics.message_count >= 50
+        names = [m.name for m in reader.iter_metadata()]
+    assert "rosbag2" in names and "vehicle_passenger/parameters" in names
+    assert load(path, progress=False).complete

@@ -120,3 +120,26 @@ def test_writer_reports_a_full_device(tmp_path):
 
     with pytest.raises(RecordingError, match="No space left on device"):
         RecordingWriter("/dev/full")
+
+
+def test_bad_parameter_values_are_rejected_at_run_time(ros_context, tmp_path):
+    from rclpy.parameter import Parameter
+
+    from vehicle_passenger.nodes.recorder_node import RecorderNode
+
+    recorder = RecorderNode(context=ros_context, parameter_overrides=[
+        Parameter("path", value=str(tmp_path / "p.mcap"))])
+    try:
+        for name, value in (("chunk_size", 0), ("chunk_size", -5), ("chunk_interval", 0.0),
+                            ("chunk_interval", -1.0), ("diagnostics_period", 0.0)):
+            result = recorder.set_parameters([Parameter(name, value=value)])[0]
+            assert not result.successful and result.reason, (name, value)
+        assert not recorder.set_parameters([Parameter("path", value="x.mcap")])[0].successful
+        assert recorder.set_parameters([Parameter("chunk_interval", value=0.5)])[0].successful
+        assert recorder.writer.chunk_interval == 0.5
+        assert recorder._tick_timer.timer_period_ns == 125_000_000
+        assert recorder.set_parameters([Parameter("chunk_size", value=2048)])[0].successful
+        assert recorder.writer.chunk_size == 2048
+    finally:
+        recorder.destroy_node()
+    assert recorder.writer.closed and recorder.error is None

@@ -206,6 +206,9 @@ class RecorderNode(Node):
                 writer.chunk_size = p.value
             if writer is not None and p.name == "chunk_interval":
                 writer.chunk_interval = p.value
+                self._tick_timer.timer_period_ns = int(min(0.25, p.value / 4) * 1e9)
+            if p.name == "diagnostics_period" and hasattr(self, "_diagnostics_timer"):
+                self._diagnostics_timer.timer_period_ns = int(p.value * 1e9)
         return SetParametersResult(successful=True)
 
     def status(self) -> DiagnosticStatus:
