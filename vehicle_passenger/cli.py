@@ -17,6 +17,7 @@ from vehicle_passenger.model.parameters import ParameterError
 COMMANDS = {
     "period1": "period1",
     "simulate": "simulate",
+    "record": "record",
     "recover": "recover",
     "replay": "replay",
     "analyze": "analyze",

@@ -46,6 +46,8 @@ SAMPLE_STREAMS = {
 IMPACTS_TOPIC = "passenger/impacts"
 ORBITS_TOPIC = "stability/orbits"
 DIAGNOSTICS_TOPIC = "/diagnostics"
+#: Files at least this large (bytes) get a progress bar while loading (on a terminal).
+PROGRESS_MIN_BYTES = 20_000_000
 #: A step between stamps larger than this many nominal sample intervals is a gap.
 GAP_FACTOR = 1.5
 
@@ -210,12 +212,12 @@ def load(path: str | Path, progress: bool = True) -> Recording:
         path = files[0]
     size = path.stat().st_size
     bar = None
-    if progress and size > 20_000_000:
+    if progress and size >= PROGRESS_MIN_BYTES:
         from tqdm import tqdm
 
-        from vehicle_passenger.recording.scan import is_interactive
+        from vehicle_passenger.recording import scan as scan_module
 
-        if is_interactive():
+        if scan_module.is_interactive():
             bar = tqdm(total=size, unit="B", unit_scale=True, desc=f"loading {path.name}",
                        leave=False)
     done = [0]
