@@ -3,12 +3,13 @@ MCAP readers (rosbags and mcap-ros2-support), and the file follows rosbag2's Jaz
 
 from __future__ import annotations
 
+import pytest
 import yaml
 
 from recording_support import canonical, spin_until, synthetic_messages
 
 
-def _record(ros_context, path, *, bag_dir=False, chunk_size=4096):
+def _record(ros_context, path, *, bag_dir=False, chunk_size=4096, executor_class=None):
     """Publish the synthetic messages of every TOPICS type through a RecorderNode into ``path``.
 
     Returns [(resolved topic, canonical message, expected log time ns, expected publish ns)].
@@ -29,7 +30,7 @@ def _record(ros_context, path, *, bag_dir=False, chunk_size=4096):
     source = rclpy.create_node("source", context=ros_context)
     publishers = {t.name: source.create_publisher(message_class(t.type), t.name,
                                                   to_rclpy(parse_qos(t.qos))) for t in TOPICS}
-    executor = EventsExecutor(context=ros_context)
+    executor = (executor_class or EventsExecutor)(context=ros_context)
     executor.add_node(recorder)
     executor.add_node(source)
     try:
@@ -98,11 +99,18 @@ def _read_rosbags(path):
     return out
 
 
-def test_every_published_message_reads_back_with_two_independent_readers(ros_context, tmp_path):
+@pytest.mark.parametrize("executor_name", ["EventsExecutor", "SingleThreadedExecutor"])
+def test_every_published_message_reads_back_with_two_independent_readers(ros_context, tmp_path,
+                                                                         executor_name):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+
     from vehicle_passenger.interfaces import TOPICS
 
     path = tmp_path / "drive.mcap"
-    expected = _record(ros_context, path)
+    executor_class = {"EventsExecutor": EventsExecutor,
+                      "SingleThreadedExecutor": SingleThreadedExecutor}[executor_name]
+    expected = _record(ros_context, path, executor_class=executor_class)
     assert {topic for topic, *_ in expected} == {"/" + t.name.lstrip("/") for t in TOPICS}
 
     via_mcap_ros2 = _read_mcap_ros2(path)

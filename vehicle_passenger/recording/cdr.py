@@ -57,10 +57,6 @@ class JointStateLayout:
     counts: tuple[int, int, int]  # len(position), len(velocity), len(effort)
     size: int  # bytes the message needs
 
-    @property
-    def checked_columns(self) -> np.ndarray:
-        return np.concatenate([np.arange(a, b) for a, b in self.checked])
-
 
 STAMP_OFFSET = 4  # int32 sec, uint32 nanosec (a Header's stamp, first in the message)
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS,
-                                          TOPICS_BY_NAME, WALL_FRAMES)
+                                          TOPICS_BY_NAME)
 from vehicle_passenger.recording.cdr import STAMP_OFFSET, joint_state_layout
 from vehicle_passenger.recording.scan import Scan, byte_rows, scan
 from vehicle_passenger.recording.schemas import message_class
@@ -331,5 +331,4 @@ def _decode_orbits(result: Scan, idx: np.ndarray) -> tuple[OrbitSet, ...]:
     return tuple(out)
 
 
-__all__ = ["Recording", "TopicSummary", "Gap", "OrbitSet", "load", "recording_from_scan",
-           "WALL_FRAMES"]
+__all__ = ["Recording", "TopicSummary", "Gap", "OrbitSet", "load", "recording_from_scan"]
