@@ -16,7 +16,6 @@ from recording_support import joint_state, run_command, spin_until
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-MESSAGE_BYTES = 31 + 92  # MCAP message record overhead + a road JointState's CDR bytes (max)
 
 
 def _env(**extra):
@@ -63,7 +62,16 @@ def test_sigkill_during_writing_loses_at_most_the_last_chunk(tmp_path):
     truncated = load(broken, progress=False)
     assert not truncated.complete
     recovered_count = len(truncated.road)
-    assert last_synced <= recovered_count <= last_synced + chunk_size // MESSAGE_BYTES + 1
+    from rclpy.serialization import serialize_message
+
+    from vehicle_passenger.interfaces import ROAD_JOINTS
+    from vehicle_passenger.recording.writer import MESSAGE_RECORD_OVERHEAD
+
+    record_bytes = MESSAGE_RECORD_OVERHEAD + len(serialize_message(
+        joint_state(0.0, ROAD_JOINTS, (0, 0), (0.0, 0.5))))
+    per_chunk = -(-chunk_size // record_bytes)  # a chunk closes once it holds chunk_size bytes
+    # At most the chunk in progress is lost; one more may be on disk but not yet reported.
+    assert last_synced <= recovered_count <= last_synced + per_chunk
     _check_road_prefix(truncated.road, recovered_count)
 
     assert run_command(["recover", str(broken), str(fixed)]) == 0
