@@ -143,3 +143,29 @@ def test_bad_parameter_values_are_rejected_at_run_time(ros_context, tmp_path):
     finally:
         recorder.destroy_node()
     assert recorder.writer.closed and recorder.error is None
+
+
+def test_a_negative_stamp_is_recorded_with_the_log_time(ros_context, tmp_path):
+    from recording_support import joint_state
+    from vehicle_passenger.recording import load
+
+    path = tmp_path / "neg.mcap"
+    recorder, listener, road, statuses, executor = _recorder_with_listener(ros_context, path)
+    try:
+        assert spin_until(executor, lambda: road.get_subscription_count() > 0, 15.0)
+        road.publish(joint_state(0.5, ("front_road", "rear_road"), (1, 1), (0, 0)))
+        road.publish(joint_state(-2.0, ("front_road", "rear_road"), (2, 2), (0, 0)))
+        assert spin_until(executor, lambda: recorder.received["/terrain/road"] == 2, 15.0)
+        assert recorder.error is None and recorder.sim_now_ns == 500_000_000
+    finally:
+        executor.shutdown()
+        recorder.destroy_node()
+        listener.destroy_node()
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as stream:
+        times = [(m.log_time, m.publish_time) for _, c, m in make_reader(stream).iter_messages()
+                 if c.topic == "/terrain/road"]
+    assert times == [(500_000_000, 500_000_000), (500_000_000, 500_000_000)]
+    road_samples = load(path, progress=False).road  # sorted by their own stamps
+    assert list(road_samples["t"]) == [-2.0, 0.5] and list(road_samples["y1"]) == [2.0, 1.0]

@@ -10,8 +10,8 @@ i.e. the maximum of the header stamps of every received message except those on
 starts at 0.  A message's MCAP log time is ``now`` after taking its own stamp into account (the
 simulation time of receipt; log times never decrease).  Its publish time is its own stamp
 (``header.stamp``, or ``clock`` for ``rosgraph_msgs/Clock``), or the log time for messages
-without one (``stability/orbits``).  The MCAP sequence is the per-topic count of received
-messages (1, 2, ...).
+without one (``stability/orbits``) or with a negative one (MCAP times are unsigned).  The
+MCAP sequence is the per-topic count of received messages (1, 2, ...).
 
 Parameters: ``path`` (the .mcap file, or the bag directory with ``bag_dir``), ``chunk_size``
 (bytes) and ``chunk_interval`` (s of wall time) bound what a crash can lose, ``bag_dir``,
@@ -143,7 +143,9 @@ class RecorderNode(Node):
             if stamped and len(data) >= 12:
                 sec, nsec = _STAMP.unpack_from(data, 4)
                 stamp = sec * 1_000_000_000 + nsec
-                if advances_clock and stamp > self.sim_now_ns:
+                if stamp < 0:  # before the epoch: not representable in MCAP, use the log time
+                    stamp = None
+                elif advances_clock and stamp > self.sim_now_ns:
                     self.sim_now_ns = stamp
             count = self.received[resolved] = self.received[resolved] + 1
             self._record(resolved, data, self.sim_now_ns, stamp, count)

@@ -207,6 +207,9 @@ class RecordingWriter:
             raise KeyError(f"topic {topic!r} was not added to the recording") from None
         log_time = int(log_time)
         publish_time = log_time if publish_time is None else int(publish_time)
+        if log_time < 0 or publish_time < 0:
+            raise ValueError(f"{topic}: MCAP times are >= 0 ns, got log time {log_time}, "
+                             f"publish time {publish_time}")
         self._guard("write", self._mcap.add_message, channel_id, log_time, data, publish_time,
                     sequence)
         stats = self.statistics
