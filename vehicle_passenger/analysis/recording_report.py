@@ -30,6 +30,8 @@ SAMPLE_ATTRIBUTES = {"road": "terrain/road", "chassis": "vehicle/state",
                      "passenger": "passenger/state"}
 IMPACTS_CSV = "impacts.csv"
 MAX_BACKGROUND_POINTS = 100_000
+#: Legends go to the right of the axes, where they hide no data.
+OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0}
 PLOT_FILES = {"time_histories": "theta_time_histories.png", "phase_plane": "phase_plane.png",
               "impact_phase": "impact_phase_velocity.png", "diagnostics": "diagnostics_levels.png"}
 
@@ -134,7 +136,7 @@ def _impact_angle(rec: Recording, params: Parameters) -> np.ndarray:
 def plot_time_histories(rec: Recording, params: Parameters, path: Path) -> None:
     plt = _pyplot()
     p = rec.passenger
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), constrained_layout=True)
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(11, 6), constrained_layout=True)
     top.plot(p["t"], p["Theta"], lw=0.7, color="black", label=r"$\Theta$")
     _walls(top, params, horizontal=True)
     bottom.plot(p["t"], p["dTheta"], lw=0.7, color="black", label="$\\dot\\Theta$")
@@ -151,8 +153,8 @@ def plot_time_histories(rec: Recording, params: Parameters, path: Path) -> None:
     bottom.set_ylabel("$\\dot\\Theta$ (rad/s)")
     bottom.set_xlabel("simulation time t (s)")
     top.set_title(f"Passenger relative angle — {rec.path.name}")
-    top.legend(loc="upper right", fontsize=7)
-    bottom.legend(loc="upper right", fontsize=7)
+    top.legend(**OUTSIDE, fontsize=7)
+    bottom.legend(**OUTSIDE, fontsize=7)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -160,7 +162,7 @@ def plot_time_histories(rec: Recording, params: Parameters, path: Path) -> None:
 def plot_phase_plane(rec: Recording, params: Parameters, path: Path) -> None:
     plt = _pyplot()
     p = rec.passenger
-    fig, ax = plt.subplots(figsize=(7, 6), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(9, 6), constrained_layout=True)
     n = len(p)
     tail = n - max(1, n // 10) if n else 0
     # The grey background trajectory is drawn from at most ~MAX_BACKGROUND_POINTS samples.
@@ -181,14 +183,14 @@ def plot_phase_plane(rec: Recording, params: Parameters, path: Path) -> None:
     ax.set_xlabel(r"$\Theta$ (rad)")
     ax.set_ylabel("$\\dot\\Theta$ (rad/s)")
     ax.set_title(r"Phase plane ($\Theta$, $\dot\Theta$) (cf. the paper's Figs. 6–7)")
-    ax.legend(loc="best", fontsize=7)
+    ax.legend(**OUTSIDE, fontsize=7)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def plot_impact_phase(rec: Recording, params: Parameters, path: Path) -> None:
     plt = _pyplot()
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), constrained_layout=True)
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(11, 6), constrained_layout=True)
     phases = impact_phase(rec.impacts["time"], params)
     for wall, colour in WALL_COLOURS.items():
         mask = rec.impacts["wall"] == wall
@@ -204,8 +206,8 @@ def plot_impact_phase(rec: Recording, params: Parameters, path: Path) -> None:
     bottom.set_xlabel("simulation time t (s)")
     top.set_title(f"Impacts: phase (ω = {params.omega:.4g} rad/s) and velocity")
     if len(rec.impacts):
-        top.legend(loc="upper right", fontsize=7)
-        bottom.legend(loc="upper right", fontsize=7)
+        top.legend(**OUTSIDE, fontsize=7)
+        bottom.legend(**OUTSIDE, fontsize=7)
     else:
         top.text(0.5, 0.5, "no impacts recorded", transform=top.transAxes, ha="center")
     fig.savefig(path, dpi=110)
@@ -228,7 +230,7 @@ def plot_diagnostics(rec: Recording, path: Path) -> None:
     handles, labels = ax.get_legend_handles_labels()
     unique = dict(zip(labels, handles))
     if unique:
-        ax.legend(unique.values(), unique.keys(), loc="upper right", fontsize=7)
+        ax.legend(unique.values(), unique.keys(), **OUTSIDE, fontsize=7)
     else:
         ax.text(0.5, 0.5, "no diagnostics recorded", transform=ax.transAxes, ha="center")
     ax.set_yticks(range(len(names)), names, fontsize=7)
