@@ -57,12 +57,14 @@ def main(argv=None) -> int:
         print(f"analyze (summary, CSV, 4 PNGs):     {t_analyze:7.2f} s")
         print(f"load + analyze:                     {t_load + t_analyze:7.2f} s "
               f"(issue target: under 10 s)")
+        lost = {name: t.missing_sequence for name, t in rec.topics.items()}
+        print(f"messages missing from the sequence numbers: {lost}")
         print(f"dropped samples per stream: {dropped}; gaps found: {len(rec.gaps)}; "
               f"impacts loaded: {len(rec.impacts)} of {drive.impacts}; "
               f"complete: {rec.complete}")
         print(f"impacts per wall: {result.summary['impacts']['per_wall']}")
         ok = (not any(dropped.values()) and not rec.gaps and len(rec.impacts) == drive.impacts
-              and rec.complete)
+              and rec.complete and not any(lost.values()))
         print("nothing dropped" if ok else "MESSAGES MISSING")
     return 0 if ok else 1
 

@@ -163,3 +163,39 @@ def test_sigint_closes_the_recording_properly(ros_context, tmp_path):
         names = [m.name for m in reader.iter_metadata()]
     assert "rosbag2" in names and "vehicle_passenger/parameters" in names
     assert load(path, progress=False).complete
+
+
+def test_a_damaged_chunk_is_skipped_and_the_loss_shows_in_the_sequence_numbers(tmp_path):
+    from mcap.reader import make_reader
+    from rclpy.serialization import serialize_message
+
+    from vehicle_passenger.interfaces import ROAD_JOINTS
+    from vehicle_passenger.recording import load
+    from vehicle_passenger.recording.qos import parse_qos
+    from vehicle_passenger.recording.recover import recover
+    from vehicle_passenger.recording.writer import RecordingWriter
+
+    path = tmp_path / "damaged.mcap"
+    with RecordingWriter(path, chunk_size=4096) as writer:
+        writer.add_topic("/terrain/road", "sensor_msgs/msg/JointState", parse_qos("reliable"))
+        for i in range(1000):
+            writer.write("/terrain/road", serialize_message(
+                joint_state(i / 1000.0, ROAD_JOINTS, (i, -i), (2.0 * i, 0.5))),
+                i * 1_000_000, sequence=i + 1)
+    with open(path, "rb") as stream:
+        chunk = make_reader(stream).get_summary().chunk_indexes[3]
+    data = bytearray(path.read_bytes())
+    data[chunk.chunk_start_offset + chunk.chunk_length - 20] ^= 0xFF  # inside its messages
+    path.write_bytes(bytes(data))
+    with open(path, "rb") as stream:
+        lost = sum(1 for _, _, m in make_reader(stream).iter_messages()
+                   if chunk.message_start_time <= m.log_time <= chunk.message_end_time)
+    assert lost > 0
+
+    rec = load(path, progress=False)
+    assert any("CRC" in p for p in rec.problems)
+    assert len(rec.road) == 1000 - lost
+    assert rec.topics["/terrain/road"].missing_sequence == lost
+    assert [g.missing for g in rec.gaps] == [lost]
+    report = recover(path, tmp_path / "fixed.mcap")
+    assert report.messages == 1000 - lost and report.was_complete

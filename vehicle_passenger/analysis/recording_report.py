@@ -75,6 +75,8 @@ def summarize(rec: Recording, params: Parameters, parameters_source: str) -> dic
         "gaps": [{"topic": g.topic, "start": g.start, "end": g.end, "missing": g.missing}
                  for g in rec.gaps],
         "missing_samples": int(sum(g.missing for g in rec.gaps)),
+        "missing_sequence": {name: t.missing_sequence for name, t in rec.topics.items()
+                             if t.missing_sequence},
         "impacts": {
             "total": int(len(impacts)),
             "per_wall": per_wall,
@@ -276,6 +278,8 @@ def summary_text(summary: dict) -> str:
             lines.append(f"  ... and {len(gaps) - 10} more")
     else:
         lines.append("gaps: none")
+    for topic, missing in summary["missing_sequence"].items():
+        lines.append(f"lost: {topic}: {missing} messages missing from the sequence numbers")
     imp = summary["impacts"]
     walls = ", ".join(f"{k} {v}" for k, v in imp["per_wall"].items())
     if imp["total"]:

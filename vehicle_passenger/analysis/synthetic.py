@@ -5,7 +5,8 @@ the road (Eq. 2), the chassis steady response (Eqs. 11–12) and the passenger's
 simulation (with its impacts) are sampled at ``sample_rate`` Hz of simulation time and written
 with :class:`~vehicle_passenger.recording.writer.RecordingWriter` on the TOPICS names, log time
 = publish time = the sample's stamp (impacts are logged at the first sample at or after them,
-as the recorder receives them).  ``/diagnostics`` gets one ``synthetic: impacts`` status per
+as the recorder receives them); the sample streams carry sequence numbers 1, 2, ... as the
+recorder's do.  ``/diagnostics`` gets one ``synthetic: impacts`` status per
 second of simulation time: WARN when an impact of that second dissipated more than
 ``energy_warning`` J, else OK.
 """
@@ -78,7 +79,7 @@ def write_model_recording(path: str | Path, params: Parameters, duration: float,
         for i in range(n):
             log = int(stamps[i])
             for name, data in rows:
-                writer.write(name, data[i].tobytes(), log, log)
+                writer.write(name, data[i].tobytes(), log, log, sequence=i + 1)
             while k < len(impacts) and impact_sample[k] <= i:
                 impact, payload = impacts[k]
                 writer.write(_topic("passenger/impacts"), payload, log,

@@ -61,6 +61,9 @@ class TopicSummary:
     count: int
     first: float
     last: float
+    #: sequence numbers absent between the first and the last recorded one (the recorder numbers
+    #: the messages it receives 1, 2, ...; 0 = unnumbered, not checked)
+    missing_sequence: int = 0
 
 
 @dataclass(frozen=True)
@@ -244,10 +247,13 @@ def recording_from_scan(result: Scan) -> Recording:
         idx = order[result.channel[order] == channel.id]
         schema = result.schemas.get(channel.schema_id)
         log = result.log_time[idx]
+        sequence = result.sequence[idx]
+        sequence = np.unique(sequence[sequence > 0])
+        missing = int(sequence[-1] - sequence[0] + 1 - len(sequence)) if len(sequence) else 0
         topics[channel.topic] = TopicSummary(
             channel.topic, schema.name if schema else "", int(len(idx)),
             float(log[0] / 1e9) if len(idx) else math.nan,
-            float(log[-1] / 1e9) if len(idx) else math.nan)
+            float(log[-1] / 1e9) if len(idx) else math.nan, missing)
         by_name[channel.topic] = np.concatenate([by_name.get(channel.topic, idx[:0]), idx])
 
     def indices(relative: str) -> np.ndarray:
