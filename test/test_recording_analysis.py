@@ -136,3 +136,25 @@ def test_model_recording_analyses_like_the_simulation(tmp_path):
     np.testing.assert_allclose(rec.impacts["time"], [i.time for i in result.impacts], atol=1e-9)
     assert rec.passenger["Theta"].max() <= params.front_wall_angle + 1e-12
     assert rec.passenger["Theta"].min() >= params.rear_wall_angle - 1e-12
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4"])
+def test_compressed_chunks_load_like_uncompressed_ones(tmp_path, compression):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from vehicle_passenger.recording import load
+
+    plain, packed = tmp_path / "plain.mcap", tmp_path / f"{compression}.mcap"
+    write_synthetic_recording(plain, 300)
+    recorded = write_synthetic_recording(packed, 300, compression=compression, chunk_size=4096)
+    a, b = load(plain, progress=False), load(packed, progress=False)
+    assert b.complete and not b.problems
+    for name in ("road", "chassis", "passenger", "impacts", "diagnostics"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    with open(packed, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        chunks = reader.get_summary().chunk_indexes
+        decoded = [msg for _, _, _, msg in reader.iter_decoded_messages()]
+    assert {c.compression for c in chunks} == {compression} and len(chunks) > 1
+    assert len(decoded) == len(recorded)
