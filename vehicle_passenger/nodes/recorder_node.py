@@ -250,9 +250,14 @@ class RecorderNode(Node):
         self._diagnostics.publish(array)
 
 
-def main(args=None) -> None:
+def main(args=None) -> int:
+    """Record until Ctrl-C (the file is then closed properly); a bad parameter is one line on
+    stderr and exit status 1 (an unwritable path is reported and the node keeps running)."""
+    from rclpy.exceptions import InvalidParameterValueException
+
     rclpy.init(args=args)
     node = None
+    status = 0
     try:
         node = RecorderNode()
         from rclpy.experimental import EventsExecutor
@@ -264,12 +269,16 @@ def main(args=None) -> None:
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (InvalidParameterValueException, OSError, ValueError) as exc:
+        print(f"recorder_node: error: {exc}", file=sys.stderr)
+        status = 1
     finally:
         if node is not None:
             node.close()
             node.destroy_node()
         rclpy.try_shutdown()
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover
-    main()
+    sys.exit(main())

@@ -14,6 +14,7 @@ published.
 
 from __future__ import annotations
 
+import sys
 import time
 
 import rclpy
@@ -127,9 +128,14 @@ class ReplayNode(Node):
             budget -= 1
 
 
-def main(args=None) -> None:
+def main(args=None) -> int:
+    """Replay until Ctrl-C or the end of the recording (then 0.5 s more for the last messages to
+    be delivered); a bad parameter or file is one line on stderr and exit status 1."""
+    from rclpy.exceptions import InvalidParameterValueException
+
     rclpy.init(args=args)
     node = None
+    status = 0
     try:
         from rclpy.experimental import EventsExecutor
 
@@ -138,13 +144,20 @@ def main(args=None) -> None:
         executor.add_node(node)
         while rclpy.ok() and not node.done:
             executor.spin_once(timeout_sec=0.1)
+        linger = time.monotonic() + 0.5
+        while rclpy.ok() and time.monotonic() < linger:
+            executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (InvalidParameterValueException, OSError, ValueError) as exc:
+        print(f"replay_node: error: {exc}", file=sys.stderr)
+        status = 1
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover
-    main()
+    sys.exit(main())
