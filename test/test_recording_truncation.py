@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -68,6 +69,11 @@ def test_any_truncation_loads_the_complete_chunks(fraction):
     assert len(rec.road) == expected
     np.testing.assert_array_equal(rec.road["y1"], np.arange(expected, dtype=float))
     assert rec.complete == (cut >= data_end)
+    header_end = 8 + 9 + struct.unpack_from("<Q", data, 9)[0]
+    if cut < header_end:  # not even the header record: nothing to recover
+        with pytest.raises(ValueError, match="truncated"):
+            recover(broken, folder / "fixed.mcap")
+        return
     report = recover(broken, folder / "fixed.mcap")
     assert report.messages == expected
     assert len(load(folder / "fixed.mcap", progress=False).road) == expected
