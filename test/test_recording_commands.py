@@ -86,7 +86,9 @@ def test_replay_command_publishes_the_whole_recording(ros_context, tmp_path):
         to_rclpy(parse_qos(TOPICS_BY_NAME["passenger/state"].qos)), raw=True)
     executor = EventsExecutor(context=ros_context)
     executor.add_node(node)
-    child = _command(ros_context, "replay", str(path), "--rate", "0", "--wait", "3")
+    # --wait: time for the child to discover this subscriber (the replay cannot know who will
+    # listen), generous for a loaded machine.
+    child = _command(ros_context, "replay", str(path), "--rate", "0", "--wait", "8")
     try:
         assert spin_until(executor, lambda: len(got) >= len(expected), 60.0)
         out, err = child.communicate(timeout=60)

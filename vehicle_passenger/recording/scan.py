@@ -193,6 +193,9 @@ def _scan_records(data, size: int, result: Scan, progress) -> None:
     pos = len(MAGIC)
     while True:
         if pos + 9 > size:
+            what = ("an incomplete record header" if pos < size else
+                    "the file ends there without its DataEnd record: it was not closed")
+            result.problems.append(f"{path}: truncated at byte {pos} ({what})")
             break
         opcode, length = _RECORD.unpack_from(data, pos)
         body = pos + 9
