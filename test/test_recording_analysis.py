@@ -158,3 +158,44 @@ def test_compressed_chunks_load_like_uncompressed_ones(tmp_path, compression):
         decoded = [msg for _, _, _, msg in reader.iter_decoded_messages()]
     assert {c.compression for c in chunks} == {compression} and len(chunks) > 1
     assert len(decoded) == len(recorded)
+
+
+def test_a_split_rosbag2_bag_loads_as_one_recording(tmp_path):
+    import yaml
+    from rclpy.serialization import serialize_message
+    from rosbags.rosbag2 import Reader
+
+    from recording_support import joint_state
+    from vehicle_passenger.interfaces import PASSENGER_JOINTS, ROAD_JOINTS
+    from vehicle_passenger.recording import load
+    from vehicle_passenger.recording.qos import parse_qos
+    from vehicle_passenger.recording.writer import TopicInfo, rosbag2_metadata, RecordingWriter
+
+    bag = tmp_path / "split"
+    bag.mkdir()
+    streams = {"/terrain/road": ROAD_JOINTS, "/passenger/state": PASSENGER_JOINTS}
+    counts = {name: 0 for name in streams}
+    names = []
+    for part, order in enumerate((list(streams), list(reversed(streams)))):  # other channel ids
+        name = f"split_{part}.mcap"
+        names.append(name)
+        with RecordingWriter(bag / name) as writer:
+            for topic in order:
+                writer.add_topic(topic, "sensor_msgs/msg/JointState", parse_qos("reliable"))
+            for i in range(part * 100, part * 100 + 100):
+                for topic, joints in streams.items():
+                    writer.write(topic, serialize_message(
+                        joint_state(i / 1000.0, joints, (i, -i), (0.0, 0.0))), i * 1_000_000)
+                    counts[topic] += 1
+    topics = [TopicInfo(t, "sensor_msgs/msg/JointState", parse_qos("reliable")) for t in streams]
+    (bag / "metadata.yaml").write_text(yaml.safe_dump(
+        rosbag2_metadata(topics, counts, 0, 199_000_000, names)))
+
+    rec = load(bag, progress=False)
+    assert rec.complete and not rec.gaps
+    assert rec.counts == {"/terrain/road": 200, "/passenger/state": 200}
+    np.testing.assert_array_equal(rec.road["y1"], np.arange(200.0))
+    np.testing.assert_array_equal(rec.passenger["theta"], -np.arange(200.0))
+    with Reader(bag) as reader:  # the independent reader agrees
+        assert reader.message_count == 400
+        assert sum(1 for _ in reader.messages()) == 400

@@ -23,7 +23,7 @@ import numpy as np
 from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS,
                                           TOPICS_BY_NAME)
 from vehicle_passenger.recording.cdr import STAMP_OFFSET, joint_state_layout
-from vehicle_passenger.recording.scan import Scan, byte_rows, scan
+from vehicle_passenger.recording.scan import Scan, byte_rows, merge_scans, scan
 from vehicle_passenger.recording.schemas import message_class
 from vehicle_passenger.recording.writer import PARAMETERS_METADATA_NAME
 
@@ -201,19 +201,42 @@ def _find_gaps(topic: str, t: np.ndarray) -> list[Gap]:
                 max(1, int(round(float(dt[i]) / nominal)) - 1)) for i in where]
 
 
+def bag_files(path: Path) -> list[Path]:
+    """The .mcap files of a recording: the file itself, or those of a rosbag2 directory (in the
+    order of its metadata.yaml, else by their split number)."""
+    if not path.is_dir():
+        return [path]
+    listed = []
+    metadata = path / "metadata.yaml"
+    if metadata.is_file():
+        import yaml
+
+        try:
+            info = yaml.safe_load(metadata.read_text(encoding="utf-8"))
+            names = info["rosbag2_bagfile_information"]["relative_file_paths"]
+            listed = [path / Path(n).name for n in names if (path / Path(n).name).is_file()]
+        except (OSError, yaml.YAMLError, KeyError, TypeError):
+            listed = []
+    if not listed:
+        def split_number(p: Path):
+            tail = p.stem.rsplit("_", 1)[-1]
+            return (int(tail) if tail.isdigit() else -1, p.name)
+
+        listed = sorted(path.glob("*.mcap"), key=split_number)
+    if not listed:
+        raise FileNotFoundError(f"{path}: no .mcap file in this directory")
+    return listed
+
+
 def load(path: str | Path, progress: bool = True) -> Recording:
-    """Load the recording at ``path`` (an ``.mcap`` file or a rosbag2 directory holding one).
+    """Load the recording at ``path``: an ``.mcap`` file, or a rosbag2 directory (all its
+    ``.mcap`` files, split bags included).
 
     ``progress``: show a progress bar on stderr for large files (never when stderr is not a
     terminal).
     """
-    path = Path(path)
-    if path.is_dir():
-        files = sorted(path.glob("*.mcap"))
-        if not files:
-            raise FileNotFoundError(f"{path}: no .mcap file in this directory")
-        path = files[0]
-    size = path.stat().st_size
+    files = bag_files(Path(path))
+    size = sum(f.stat().st_size for f in files)
     bar = None
     if progress and size >= PROGRESS_MIN_BYTES:
         from tqdm import tqdm
@@ -221,7 +244,7 @@ def load(path: str | Path, progress: bool = True) -> Recording:
         from vehicle_passenger.recording import scan as scan_module
 
         if scan_module.is_interactive():
-            bar = tqdm(total=size, unit="B", unit_scale=True, desc=f"loading {path.name}",
+            bar = tqdm(total=size, unit="B", unit_scale=True, desc=f"loading {files[0].name}",
                        leave=False)
     done = [0]
 
@@ -229,12 +252,18 @@ def load(path: str | Path, progress: bool = True) -> Recording:
         bar.update(position - done[0])
         done[0] = position
 
+    scans = []
     try:
-        result = scan(path, progress=advance if bar is not None else None)
+        offset = 0
+        for file in files:
+            base = offset
+            scans.append(scan(file, progress=(lambda p, base=base: advance(base + p))
+                              if bar is not None else None))
+            offset += file.stat().st_size
     finally:
         if bar is not None:
             bar.close()
-    return recording_from_scan(result)
+    return recording_from_scan(merge_scans(scans))
 
 
 def recording_from_scan(result: Scan) -> Recording:
@@ -243,18 +272,22 @@ def recording_from_scan(result: Scan) -> Recording:
     order = np.argsort(result.log_time, kind="stable")
     topics: dict[str, TopicSummary] = {}
     by_name: dict[str, np.ndarray] = {}
+    types: dict[str, str] = {}
     for channel in result.channels.values():
         idx = order[result.channel[order] == channel.id]
         schema = result.schemas.get(channel.schema_id)
+        types.setdefault(channel.topic, schema.name if schema else "")
+        by_name[channel.topic] = np.concatenate([by_name.get(channel.topic, idx[:0]), idx])
+    for name, idx in by_name.items():
+        idx = np.sort(idx)  # file order = log-time order within a topic
+        by_name[name] = idx
         log = result.log_time[idx]
         sequence = result.sequence[idx]
         sequence = np.unique(sequence[sequence > 0])
         missing = int(sequence[-1] - sequence[0] + 1 - len(sequence)) if len(sequence) else 0
-        topics[channel.topic] = TopicSummary(
-            channel.topic, schema.name if schema else "", int(len(idx)),
-            float(log[0] / 1e9) if len(idx) else math.nan,
-            float(log[-1] / 1e9) if len(idx) else math.nan, missing)
-        by_name[channel.topic] = np.concatenate([by_name.get(channel.topic, idx[:0]), idx])
+        topics[name] = TopicSummary(name, types[name], int(len(idx)),
+                                    float(log.min() / 1e9) if len(idx) else math.nan,
+                                    float(log.max() / 1e9) if len(idx) else math.nan, missing)
 
     def indices(relative: str) -> np.ndarray:
         chosen = [idx for name, idx in by_name.items() if _match(name, relative)]

@@ -293,6 +293,44 @@ def _read_records(buf, pos: int, end: int, base: int, result: Scan, positions) -
         raise ValueError("records overrun their chunk")
 
 
+def merge_scans(scans: list[Scan]) -> Scan:
+    """One :class:`Scan` of several files (a split rosbag2 bag), in the given order: buffers
+    concatenated, schema and channel ids renumbered per file."""
+    if len(scans) == 1:
+        return scans[0]
+    merged = Scan(path=scans[0].path, buffer=b"".join(bytes(s.buffer) for s in scans),
+                  profile=scans[0].profile, library=scans[0].library)
+    base = 0
+    columns = {name: [] for name in ("channel", "sequence", "log_time", "publish_time",
+                                     "offset", "length")}
+    for part in scans:
+        schema_ids = {}
+        for schema in part.schemas.values():
+            schema_ids[schema.id] = len(merged.schemas) + 1
+            merged.schemas[schema_ids[schema.id]] = SchemaRecord(
+                schema_ids[schema.id], schema.name, schema.encoding, schema.data)
+        lookup = np.zeros(max(part.channels, default=0) + 1, dtype=np.uint16)
+        for channel in part.channels.values():
+            new_id = len(merged.channels) + 1
+            lookup[channel.id] = new_id
+            merged.channels[new_id] = ChannelRecord(new_id, schema_ids.get(channel.schema_id, 0),
+                                                    channel.topic, channel.message_encoding,
+                                                    dict(channel.metadata))
+        columns["channel"].append(lookup[part.channel] if len(part.channel) else part.channel)
+        for name in ("sequence", "log_time", "publish_time", "length"):
+            columns[name].append(getattr(part, name))
+        columns["offset"].append(part.offset + base)
+        base += len(part.buffer)
+        merged.metadata.extend(part.metadata)
+        merged.problems.extend(part.problems)
+        merged.chunks += part.chunks
+    for name, parts in columns.items():
+        setattr(merged, name, np.concatenate(parts))
+    merged.complete = all(part.complete for part in scans)
+    merged.valid_end = sum(part.valid_end for part in scans)
+    return merged
+
+
 def byte_rows(buffer, offsets: np.ndarray, size: int) -> np.ndarray:
     """``buffer[o:o + size]`` for every o of ``offsets``, as one (len(offsets), size) uint8 array
     (a row gather over a sliding-window view: no per-message Python work)."""
