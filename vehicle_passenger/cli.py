@@ -15,12 +15,12 @@ from vehicle_passenger.model.parameters import ParameterError
 
 #: Subcommand name -> module under vehicle_passenger.commands.
 COMMANDS = {
-    "period1": "period1",
-    "simulate": "simulate",
     "record": "record",
     "recover": "recover",
     "replay": "replay",
     "analyze": "analyze",
+    "period1": "period1",
+    "simulate": "simulate",
 }
 
 EXIT_USAGE = 2

@@ -1,1 +1,1 @@
-"""Analysis of recordings and plots (matplotlib, Agg backend)."""
+"""Figures and replay analysis (matplotlib, Agg)."""
