@@ -15,6 +15,10 @@ from vehicle_passenger.model.parameters import ParameterError
 
 #: Subcommand name -> module under vehicle_passenger.commands.
 COMMANDS = {
+    "record": "record",
+    "recover": "recover",
+    "replay": "replay",
+    "analyze": "analyze",
     "period1": "period1",
     "simulate": "simulate",
     "sweep": "sweep",
