@@ -31,6 +31,8 @@ setup(
             "passenger_node = vehicle_passenger.nodes.passenger_node:main",
             "stability_node = vehicle_passenger.nodes.stability_node:main",
             "pipeline = vehicle_passenger.nodes.pipeline:main",
+            "recorder_node = vehicle_passenger.nodes.recorder_node:main",
+            "replay_node = vehicle_passenger.nodes.replay_node:main",
         ],
     },
 )

@@ -15,9 +15,15 @@ from vehicle_passenger.model.parameters import ParameterError
 
 #: Subcommand name -> module under vehicle_passenger.commands.
 COMMANDS = {
+    "record": "record",
+    "recover": "recover",
+    "replay": "replay",
+    "analyze": "analyze",
     "period1": "period1",
     "simulate": "simulate",
     "run": "run",
+    "sweep": "sweep",
+    "reproduce": "reproduce",
 }
 
 EXIT_USAGE = 2
@@ -62,6 +68,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"vehicle-passenger {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. piped into `head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -25,7 +25,14 @@ from functools import cached_property
 import numpy as np
 
 from .parameters import GRAVITY, Parameters, ParameterError
-from .signals import CompiledSignal, Mode, Signal
+from .signals import CompiledSignal, Mode, Signal, derivative_coefficients
+
+#: Relative size of p(s) = mL² s² + C3 s + k (and of p'(s)) below which a forcing term counts
+#: as resonant with the passenger (see Passenger._particular_mode).
+RESONANCE_TOLERANCE = 1e-9
+#: The same for p'(s) (a forcing rate at a double root, e.g. K3 = mgL with C3 -> 0): below it
+#: the slow root's decay e^{-C3 t / mL²} is neglected (relative error C3 t / 3mL²).
+DOUBLE_RESONANCE_TOLERANCE = 1e-6
 
 FRONT_WALL = 1  #: wall 1, Θ_r1 = arcsin(a1/L) > 0
 REAR_WALL = 2   #: wall 2, Θ_r2 = -arcsin(a2/L) < 0
@@ -106,11 +113,10 @@ class Passenger:
         """F(t) = mgL ψ - mL² ψ̈, N m: the right side of the Θ equation."""
         modes = []
         for m in pitch.modes:
-            f = m
-            d1 = f.derivative()
-            d2 = d1.derivative()
+            d1 = derivative_coefficients(m.rate, m.coefficients)
+            d2 = derivative_coefficients(m.rate, d1)
             coeffs = tuple(self.gravity_stiffness * a - self.inertia * b
-                           for a, b in zip(m.coefficients, d2.coefficients))
+                           for a, b in zip(m.coefficients, d2))
             modes.append(Mode(m.rate, coeffs, m.origin))
         return Signal(tuple(modes))
 
@@ -125,15 +131,18 @@ class Passenger:
         a2, a1, a0 = self.inertia, self.seat_damping, self.net_stiffness
         ps = a2 * s * s + a1 * s + a0
         dps = 2 * a2 * s + a1
+        # Near-resonant terms (|p(s)| tiny) would make Θ_p huge and the flight a difference of
+        # large numbers; they are treated as resonant, which changes the motion by about
+        # RESONANCE_TOLERANCE relative per unit of (t/s)² instead of losing all digits.
         scale = a2 * abs(s) ** 2 + a1 * abs(s) + abs(self.seat_stiffness) + self.gravity_stiffness
         p = list(mode.coefficients)
         d = len(p) - 1
-        if abs(ps) > 1e-13 * scale:
+        if abs(ps) > RESONANCE_TOLERANCE * scale:
             q = [0j] * (d + 3)
             for j in range(d, -1, -1):
                 q[j] = (p[j] - dps * (j + 1) * q[j + 1] - a2 * (j + 2) * (j + 1) * q[j + 2]) / ps
             return Mode(s, tuple(q[:d + 1]), mode.origin)
-        if abs(dps) > 1e-13 * (2 * a2 * abs(s) + a1 + a2):
+        if abs(dps) > DOUBLE_RESONANCE_TOLERANCE * (2 * a2 * abs(s) + a1 + a2):
             # p'(s) R + mL² R' = P with R = Q'; Q = ∫R.
             r = [0j] * (d + 2)
             for j in range(d, -1, -1):
@@ -218,9 +227,9 @@ class Homogeneous:
             return a, math.hypot(a, b), a  # (Re λ1, ρ = |λ|, α)
         return a, max(abs(a), abs(b)), -self.c
 
-    def bound(self, order: int, h0: float, h1: float, span: float) -> float:
-        """An upper bound of ``|hom^(order)|`` over ``[0, span]`` for ``hom(0) = h0``,
-        ``hom'(0) = h1``.
+    def bounds(self, h0: float, h1: float, span: float) -> tuple[float, float, float]:
+        """Upper bounds of the 2nd, 3rd and 4th derivatives of ``|hom|`` over ``[0, span]``
+        for ``hom(0) = h0``, ``hom'(0) = h1``.
 
         ``hom = h0 C + (h1 - α h0) S`` with ``C = e^{ατ} cosh δτ`` and ``S = e^{ατ} sinh(δτ)/δ``
         (cos/sin for complex roots); ``|C^(n)| <= ρ^n E`` and, by the mean value theorem in δ,
@@ -231,21 +240,26 @@ class Homogeneous:
         re1, rho, alpha = self._bound_data
         growth = re1 * span
         if growth > 700:
-            return math.inf
+            return math.inf, math.inf, math.inf
         e = math.exp(growth) if growth > 0 else 1.0
-        rho_n = rho ** order
-        best = e * (abs(h0) * rho_n + abs(h1 - alpha * h0) *
-                    ((order * rho ** (order - 1) if order else 0.0) + span * rho_n))
+        a0 = abs(h0) * e
+        a1 = abs(h1 - alpha * h0) * e
+        r2 = rho * rho
+        r3 = r2 * rho
+        b2 = a0 * r2 + a1 * (2.0 * rho + span * r2)
+        b3 = a0 * r3 + a1 * (3.0 * r2 + span * r3)
+        b4 = a0 * r3 * rho + a1 * (4.0 * r3 + span * r3 * rho)
         kind, lam1, lam2, _ = self._exact_case
         if kind == "real":
             gap = lam1 - lam2
             if gap > 1e-6 * rho:
-                a1 = (h1 - lam2 * h0) / gap
-                a2 = (lam1 * h0 - h1) / gap
-                modal = (abs(a1) * abs(lam1) ** order * e +
-                         abs(a2) * abs(lam2) ** order * math.exp(max(0.0, lam2 * span)))
-                best = min(best, modal)
-        return best
+                m1 = abs(h1 - lam2 * h0) / gap * e
+                m2 = abs(lam1 * h0 - h1) / gap * (math.exp(lam2 * span) if lam2 > 0 else 1.0)
+                l1, l2 = abs(lam1), abs(lam2)
+                b2 = min(b2, m1 * l1 * l1 + m2 * l2 * l2)
+                b3 = min(b3, m1 * l1 ** 3 + m2 * l2 ** 3)
+                b4 = min(b4, m1 * l1 ** 4 + m2 * l2 ** 4)
+        return b2, b3, b4
 
     @property
     def growth_rate(self) -> float:

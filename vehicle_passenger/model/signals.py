@@ -21,8 +21,11 @@ import numpy as np
 MAX_ORDER = 4
 
 
-def _poly_derivative(coefficients: Sequence[complex]) -> tuple[complex, ...]:
-    return tuple(j * c for j, c in enumerate(coefficients))[1:] or (0j,)
+def derivative_coefficients(rate: complex, coefficients: Sequence[complex]) -> list[complex]:
+    """Coefficients of d/dt [e^{sτ} P(τ)] = e^{sτ} (s P + P')."""
+    n = len(coefficients)
+    return [rate * coefficients[j] + ((j + 1) * coefficients[j + 1] if j + 1 < n else 0.0)
+            for j in range(n)]
 
 
 @dataclass(frozen=True)
@@ -41,10 +44,8 @@ class Mode:
 
     def derivative(self) -> "Mode":
         """d/dt: ``exp(sτ)(sP + P')``."""
-        s = self.rate
-        c = list(self.coefficients)
-        dc = list(_poly_derivative(c)) + [0j] * (len(c) - 1)
-        return Mode(s, tuple(s * a + b for a, b in zip(c, dc)), self.origin)
+        return Mode(self.rate, tuple(derivative_coefficients(self.rate, self.coefficients)),
+                    self.origin)
 
     @property
     def degree(self) -> int:
@@ -120,14 +121,17 @@ class CompiledSignal:
                     const_bounds[n] += abs(cn)
                 harmonics.append((s.imag, mode.origin, rows))
                 continue
-            polys, m = [], mode
-            for _ in range(MAX_ORDER + 1):
-                polys.append(tuple(m.coefficients[::-1]))  # Horner order
-                m = m.derivative()
+            coeffs = list(mode.coefficients)
             if s.imag == 0:
                 # With a real rate, Re[e^{στ} P(τ)] = e^{στ} Re P(τ).
-                polys = [tuple(c.real for c in poly) for poly in polys]
-            general.append((s, mode.origin, polys, [tuple(abs(c) for c in poly) for poly in polys]))
+                s = s.real
+                coeffs = [c.real for c in coeffs]
+            polys = []
+            for _ in range(MAX_ORDER + 1):
+                polys.append(tuple(coeffs[::-1]))  # Horner order
+                coeffs = derivative_coefficients(s, coeffs)
+            general.append((complex(s), mode.origin, polys,
+                            [tuple(abs(c) for c in poly) for poly in polys]))
         self._constant = constant
         self._harmonics = harmonics
         self._general = general
@@ -141,6 +145,13 @@ class CompiledSignal:
         for omega, origin, rows in self._harmonics:
             x = omega * (t - origin)
             cs, sn = cos(x), sin(x)
+            if orders == 3:
+                (r0, i0), (r1, i1), (r2, i2), (r3, i3) = rows[0], rows[1], rows[2], rows[3]
+                out[0] += r0 * cs - i0 * sn
+                out[1] += r1 * cs - i1 * sn
+                out[2] += r2 * cs - i2 * sn
+                out[3] += r3 * cs - i3 * sn
+                continue
             for n in range(orders + 1):
                 re, im = rows[n]
                 out[n] += re * cs - im * sn
@@ -175,6 +186,20 @@ class CompiledSignal:
                 acc = acc * reach + c
             total += growth * acc
         return total
+
+    def bounds(self, t_start: float, t_end: float) -> tuple[float, float, float]:
+        """Bounds of the 2nd, 3rd and 4th derivatives over the interval (constants when
+        stationary)."""
+        if not self._general:
+            cb = self._const_bounds
+            return cb[2], cb[3], cb[4]
+        return (self.bound(2, t_start, t_end), self.bound(3, t_start, t_end),
+                self.bound(4, t_start, t_end))
+
+    @property
+    def max_growth_rate(self) -> float:
+        """The largest positive real part of the rates, 1/s (0 when nothing grows)."""
+        return max([0.0, *(rate.real for rate, _, _, _ in self._general)])
 
     @property
     def is_stationary(self) -> bool:
