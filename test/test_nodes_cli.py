@@ -67,3 +67,20 @@ def test_bad_options_are_parameter_errors(argv, name):
     with pytest.raises(ParameterError) as info:
         run_command.run(_parse(["--domain-id", str(private_domain_id()), *argv]))
     assert name in info.value.names
+
+
+def test_run_records_an_mcap_file(tmp_path, ros_context):
+    """--record adds the recorder node to the pipeline (the list of nodes is open)."""
+    from mcap.reader import make_reader
+
+    path = tmp_path / "run.mcap"
+    report = run_command.execute(make_parameters(), {"duration": 2.0, "realtime_factor": 0.0},
+                                 context=ros_context, record=str(path))
+    assert report["recording"] == str(path)
+    with open(path, "rb") as f:
+        counts: dict[str, int] = {}
+        for _, channel, _ in make_reader(f).iter_messages():
+            topic = channel.topic.lstrip("/")
+            counts[topic] = counts.get(topic, 0) + 1
+    assert counts["terrain/road"] == counts["passenger/state"] == report["samples"] == 2001
+    assert counts.get("passenger/impacts", 0) == len(report["impacts"])

@@ -37,6 +37,8 @@ def add_arguments(parser) -> None:
                         help="initial relative angular velocity Θ̇, rad/s (default 0)")
     parser.add_argument("--domain-id", type=int, default=None, metavar="ID",
                         help="ROS domain of the in-process graph (default: ROS_DOMAIN_ID)")
+    parser.add_argument("--record", metavar="PATH", default=None,
+                        help="also record every topic to this MCAP file (recorder_node)")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
 
 
@@ -65,7 +67,8 @@ def run(args) -> int:
         raise ParameterError([("--theta0", f"must lie between the walls "
                                f"[{params.rear_wall_angle:.6g}, {params.front_wall_angle:.6g}] "
                                f"rad, got {theta0!r}")])
-    report = execute(params, settings, domain_id=args.domain_id, status=sys.stderr)
+    report = execute(params, settings, domain_id=args.domain_id, status=sys.stderr,
+                     record=args.record)
     if args.json:
         print_json({key: report[key] for key in ("impacts", "warnings", "samples", "wall_time",
                                                   "realtime_factor")})
@@ -75,11 +78,13 @@ def run(args) -> int:
 
 
 def execute(params: Parameters, settings: dict[str, Any], *, context=None,
-            domain_id: int | None = None, status: TextIO | None = None) -> dict[str, Any]:
+            domain_id: int | None = None, status: TextIO | None = None,
+            record: str | None = None) -> dict[str, Any]:
     """Run the pipeline until ``settings["duration"]`` of simulation time has been processed.
 
     With ``context=None`` an rclpy Context of its own is created (in ``domain_id``) and shut
-    down at the end.  Returns the report (impacts, warnings, samples, wall time, ...).
+    down at the end.  ``record``: also run the recorder node writing that MCAP file.  Returns
+    the report (impacts, warnings, samples, wall time, ...).
     """
     import rclpy
     from rclpy.context import Context
@@ -93,8 +98,16 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
     pipeline = None
     interrupted = False
     try:
-        pipeline = Pipeline(context=context, overrides={**params.as_dict(), **settings},
-                            impact_log=True)
+        overrides = {**params.as_dict(), **settings}
+        extra = []
+        if record is not None:
+            from vehicle_passenger.nodes.pipeline import parameter_overrides
+            from vehicle_passenger.nodes.recorder_node import RecorderNode
+
+            extra.append(RecorderNode(context=context, parameter_overrides=parameter_overrides(
+                params.as_dict()) + [_path_parameter(record)]))
+        pipeline = Pipeline(context=context, overrides=overrides, impact_log=True,
+                            extra_nodes=extra)
         line = _StatusLine(status, pipeline)
         pipeline.start()
         line.started = time.perf_counter()
@@ -104,12 +117,22 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
             interrupted = True
         wall = time.perf_counter() - line.started
         line.finish()
-        return _report(pipeline, wall, interrupted)
+        report = _report(pipeline, wall, interrupted)
+        for node in extra:
+            node.close()
+        report["recording"] = record
+        return report
     finally:
         if pipeline is not None:
             pipeline.destroy()
         if own:
             rclpy.try_shutdown(context=context)
+
+
+def _path_parameter(path: str):
+    from rclpy.parameter import Parameter
+
+    return Parameter("path", value=str(path))
 
 
 def _orbit_text(stability) -> str:
@@ -216,6 +239,8 @@ def print_summary(report: dict[str, Any], out: TextIO) -> None:
     else:
         out.write(f"period-1 orbit: {report['orbit_text']} ({report['orbits']} unstable "
                   f"period-1 orbits)\n")
+    if report.get("recording"):
+        out.write(f"recorded to {report['recording']}\n")
     if report["warnings"]:
         out.write("warnings:\n")
         for w in report["warnings"]:
