@@ -84,3 +84,32 @@ def test_run_records_an_mcap_file(tmp_path, ros_context):
             counts[topic] = counts.get(topic, 0) + 1
     assert counts["terrain/road"] == counts["passenger/state"] == report["samples"] == 2001
     assert counts.get("passenger/impacts", 0) == len(report["impacts"])
+
+
+def test_ctrl_c_ends_the_run_with_its_report(ros_context):
+    """SIGINT stops the run; the JSON document of what ran so far is still printed (exit 130)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()))
+    proc = subprocess.Popen([sys.executable, "-m", "vehicle_passenger", "run", "--duration",
+                             "100000", "--json"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        line = ""
+        while "samples" not in line and time.monotonic() < deadline:
+            line = proc.stderr.readline()  # the first status line: the pipeline runs
+        assert "samples" in line
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert proc.returncode == 130
+    document = json.loads(out)
+    assert 0 < document["samples"] < 100000 * 1000

@@ -65,6 +65,25 @@ def test_install_layout(install):
             "vehicle_passenger").is_file()
 
 
+def _env(install: Path, ros_context) -> dict:
+    site = next((install / "lib").glob("python3*/site-packages"))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
+               PYTHONPATH=str(site),  # the installed copy, not the source tree
+               AMENT_PREFIX_PATH=os.pathsep.join([str(install), sys.prefix]),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return env
+
+
+def test_installed_pipeline_runs_to_its_duration(install, ros_context):
+    share = install / "share" / "vehicle_passenger" / "config"
+    result = subprocess.run(
+        [str(install / "lib" / "vehicle_passenger" / "pipeline"), "--ros-args",
+         "--params-file", str(share / "paper.yaml"), "-p", "duration:=2.0",
+         "-p", "realtime_factor:=0.0"],
+        cwd=install, env=_env(install, ros_context), capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout[-2000:] + result.stderr[-2000:]
+
+
 def test_installed_passenger_node_runs(install, ros_context):
     """The installed passenger_node, started with the packaged parameters file, answers chassis
     samples with passenger states and exits cleanly on SIGINT."""

@@ -88,13 +88,20 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
     """
     import rclpy
     from rclpy.context import Context
+    from rclpy.executors import ExternalShutdownException
 
     from vehicle_passenger.nodes.pipeline import Pipeline
 
     own = context is None
     if own:
+        from rclpy.signals import SignalHandlerOptions
+
         context = Context()
-        rclpy.init(args=[], context=context, domain_id=domain_id)
+        # Ctrl-C ends the run with its summary: a flag checked by the spin loop (an exception
+        # raised inside an executor callback would not reach us intact).
+        rclpy.init(args=[], context=context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+    stop = _StopFlag(install=own)
     pipeline = None
     interrupted = False
     try:
@@ -112,9 +119,11 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
         pipeline.start()
         line.started = time.perf_counter()
         try:
-            pipeline.spin_until(pipeline.finished, None, step=0.05, on_step=line.update)
-        except KeyboardInterrupt:
+            pipeline.spin_until(lambda: pipeline.finished() or stop.set or not context.ok(),
+                                None, step=0.05, on_step=line.update)
+        except (KeyboardInterrupt, ExternalShutdownException):
             interrupted = True
+        interrupted = interrupted or not pipeline.finished()
         wall = time.perf_counter() - line.started
         line.finish()
         report = _report(pipeline, wall, interrupted)
@@ -123,10 +132,34 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
         report["recording"] = record
         return report
     finally:
+        stop.restore()
         if pipeline is not None:
             pipeline.destroy()
         if own:
             rclpy.try_shutdown(context=context)
+
+
+class _StopFlag:
+    """SIGINT sets ``set`` instead of raising (installed only in the main thread)."""
+
+    def __init__(self, install: bool):
+        import signal
+        import threading
+
+        self.set = False
+        self._previous = None
+        if install and threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+
+    def _handler(self, signum, frame) -> None:
+        self.set = True
+
+    def restore(self) -> None:
+        import signal
+
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
 
 
 def _path_parameter(path: str):
