@@ -159,3 +159,27 @@ def test_invalid_parameter_is_rejected_with_the_reason(ros_context):
         assert probe.get_remote(ex, "terrain_node", "amplitude") == 0.3
     finally:
         pipeline.destroy()
+
+
+@pytest.mark.parametrize("tolerance, level, words", [
+    (0.05, OK, "follow the predicted orbit"),
+    (1e-12, WARN, "do not follow the predicted period-1 orbit"),
+])
+def test_orbit_tracking_of_the_live_impacts(ros_context, tolerance, level, words):
+    """After settling, the streamed front-wall impacts match the stable orbit of Eq. (32)
+    within the default tolerances — and not within an impossible one."""
+    from vehicle_passenger.nodes.pipeline import Pipeline
+
+    pipeline = Pipeline(context=ros_context, overrides={
+        "duration": 30.0, "realtime_factor": 0.0, "settle_time": 15.0,
+        "velocity_tolerance": tolerance, "phase_tolerance": tolerance})
+    try:
+        pipeline.start()
+        assert pipeline.spin_until(pipeline.finished, 100.0)
+        stability = pipeline.stability
+        assert stability.computed == 1
+        verdict = stability.monitor_verdict()
+        assert verdict[0] == level and words in verdict[1], verdict
+        assert int(verdict[2]["front_impacts_in_window"]) >= 3
+    finally:
+        pipeline.destroy()
