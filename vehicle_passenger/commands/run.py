@@ -126,6 +126,8 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
         interrupted = interrupted or not pipeline.finished()
         wall = time.perf_counter() - line.started
         line.finish()
+        for node in extra:  # let the recorder take what is still queued for it
+            pipeline.spin_until(lambda: _recorder_caught_up(node, pipeline), 10.0, step=0.01)
         report = _report(pipeline, wall, interrupted)
         for node in extra:
             node.close()
@@ -160,6 +162,13 @@ class _StopFlag:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
             self._previous = None
+
+
+def _recorder_caught_up(recorder, pipeline) -> bool:
+    """The recorder has received every sample the pipeline processed."""
+    samples = pipeline.passenger.gate.accepted
+    return all(recorder.received.get(recorder.resolve_topic_name(topic), 0) >= samples
+               for topic in ("terrain/road", "vehicle/state", "passenger/state"))
 
 
 def _path_parameter(path: str):
