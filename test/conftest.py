@@ -20,11 +20,27 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 
 _domains = itertools.count()
+_held_locks: list = []
 
 
 def private_domain_id() -> int:
-    """A ROS domain id unlikely to be used by anything else on this machine right now."""
-    return 120 + (os.getpid() * 13 + next(_domains)) % 100
+    """A ROS domain id no other test run on this machine holds: each id is claimed with an
+    exclusive lock file for the life of this process (concurrent runs skip claimed ids)."""
+    import fcntl
+    import tempfile
+
+    for _ in range(100):
+        domain = 120 + (os.getpid() * 13 + next(_domains)) % 100
+        path = Path(tempfile.gettempdir()) / f"vehicle_passenger_ros_domain_{domain}.lock"
+        handle = open(path, "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _held_locks.append(handle)
+        return domain
+    raise RuntimeError("no free private ROS domain id in 120..219")
 
 
 @pytest.fixture
