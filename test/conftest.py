@@ -20,12 +20,11 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 
 _domains = itertools.count()
-_held_locks: list = []
 
 
-def private_domain_id() -> int:
-    """A ROS domain id no other test run on this machine holds: each id is claimed with an
-    exclusive lock file for the life of this process (concurrent runs skip claimed ids)."""
+def claim_domain_id():
+    """``(domain_id, lock)``: a ROS domain id no other test run on this machine holds, claimed
+    with an exclusive lock file until ``lock.close()`` (concurrent runs skip claimed ids)."""
     import fcntl
     import tempfile
 
@@ -38,9 +37,18 @@ def private_domain_id() -> int:
         except OSError:
             handle.close()
             continue
-        _held_locks.append(handle)
-        return domain
+        return domain, handle
     raise RuntimeError("no free private ROS domain id in 120..219")
+
+
+_held = []
+
+
+def private_domain_id() -> int:
+    """A claimed private ROS domain id, held for the rest of this process."""
+    domain, lock = claim_domain_id()
+    _held.append(lock)
+    return domain
 
 
 @pytest.fixture
@@ -50,8 +58,10 @@ def ros_context():
     from rclpy.context import Context
 
     context = Context()
-    rclpy.init(context=context, domain_id=private_domain_id())
+    domain, lock = claim_domain_id()
+    rclpy.init(context=context, domain_id=domain)
     try:
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+        lock.close()
