@@ -22,9 +22,33 @@ os.environ.setdefault("AMENT_PREFIX_PATH", sys.prefix)
 _domains = itertools.count()
 
 
+def claim_domain_id():
+    """``(domain_id, lock)``: a ROS domain id no other test run on this machine holds, claimed
+    with an exclusive lock file until ``lock.close()`` (concurrent runs skip claimed ids)."""
+    import fcntl
+    import tempfile
+
+    for _ in range(100):
+        domain = 120 + (os.getpid() * 13 + next(_domains)) % 100
+        path = Path(tempfile.gettempdir()) / f"vehicle_passenger_ros_domain_{domain}.lock"
+        handle = open(path, "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        return domain, handle
+    raise RuntimeError("no free private ROS domain id in 120..219")
+
+
+_held = []
+
+
 def private_domain_id() -> int:
-    """A ROS domain id unlikely to be used by anything else on this machine right now."""
-    return 120 + (os.getpid() * 13 + next(_domains)) % 100
+    """A claimed private ROS domain id, held for the rest of this process."""
+    domain, lock = claim_domain_id()
+    _held.append(lock)
+    return domain
 
 
 @pytest.fixture
@@ -34,8 +58,10 @@ def ros_context():
     from rclpy.context import Context
 
     context = Context()
-    rclpy.init(context=context, domain_id=private_domain_id())
+    domain, lock = claim_domain_id()
+    rclpy.init(context=context, domain_id=domain)
     try:
         yield context
     finally:
         rclpy.try_shutdown(context=context)
+        lock.close()
