@@ -87,7 +87,8 @@ def main() -> int:
     parser.add_argument("--floor-messages", type=int, default=20000)
     args = parser.parse_args()
     context = Context()
-    rclpy.init(context=context, domain_id=200 + os.getpid() % 30)
+    # Outside the tests' private range 120..219; ROS_DOMAIN_ID overrides.
+    rclpy.init(context=context, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "229")))
     try:
         floor_rate = floor(context, args.floor_messages)
         rate, elapsed, times = pipeline(context, args.duration)
