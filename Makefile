@@ -20,8 +20,16 @@ $(VENV)/.stamp: requirements.txt setup.py
 
 venv: $(VENV)/.stamp
 
+# The main job: 60 s of the paper's drive through the node pipeline (A = 0.4 m, C3 = 0; pass
+# ARGS="--set amplitude=0.47" etc.), recorded to MCAP and analysed.  A private ROS domain keeps
+# it off any graph already running on the machine.
+DEMO_DOMAIN ?= 77
+ARGS ?=
 demo: $(VENV)/.stamp
-	$(PY) -m vehicle_passenger period1
+	@mkdir -p $(OUT)
+	$(PY) -m vehicle_passenger run --duration 60 --domain-id $(DEMO_DOMAIN) --record $(OUT)/demo.mcap $(ARGS)
+	$(PY) -m vehicle_passenger analyze $(OUT)/demo.mcap --out $(OUT)/demo_analysis $(ARGS)
+	@echo "recording: $(OUT)/demo.mcap; analysis (impacts.csv and plots): $(OUT)/demo_analysis/"
 
 test: $(VENV)/.stamp
 	$(PY) -m pytest -q -p no:cacheprovider
