@@ -71,7 +71,7 @@ def main(argv=None) -> int:
                 output += "\n" + proc.stderr.strip()[-2000:]
         except subprocess.TimeoutExpired:
             output, status = "", f"did not finish within {args.timeout:g} s"
-        doc = (script.read_text().split('"""')[1].strip().splitlines() or [""])[0]
+        doc = " ".join(script.read_text().split('"""')[1].strip().split("\n\n")[0].split())
         lines += [f"## {script.stem}", "", doc, "",
                   f"`python bench/{script.name}` — {status}, {time.perf_counter() - t0:.1f} s", "",
                   "```", output, "```", ""]
