@@ -28,6 +28,7 @@ the file again.
 
 from __future__ import annotations
 
+import errno
 import io
 import os
 import time
@@ -288,6 +289,19 @@ class RecordingWriter:
         self._stream.flush()
         os.fsync(self._stream.fileno())
         self.statistics.bytes_synced = self._stream.tell()
+        self._check_still_named()
+
+    def _check_still_named(self) -> None:
+        # Writes to a file whose name was removed (or replaced) still succeed on POSIX, and
+        # would vanish with the process: make that an error instead of a silent loss.
+        opened = os.fstat(self._stream.fileno())
+        try:
+            named = os.stat(self.path)
+        except FileNotFoundError:
+            raise OSError(errno.ENOENT, "the file was removed while recording (what was written "
+                          "is lost once the recorder exits)") from None
+        if (named.st_dev, named.st_ino) != (opened.st_dev, opened.st_ino):
+            raise OSError(errno.EEXIST, "the file was replaced by another while recording")
 
     def _finish(self) -> None:
         self._mcap.flush()
