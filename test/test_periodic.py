@@ -116,3 +116,10 @@ def test_n_equals_two_orbits_take_two_periods():
         assert 0 < orbit.t_j - orbit.t_i < 2 * params.period
         res, _ = residual_and_jacobian(Model.from_parameters(params), orbit.unknowns, 2)
         assert np.max(np.abs(res)) < 1e-10
+
+
+def test_merge_orbits_keeps_one_copy_of_each(paper_orbits):
+    from vehicle_passenger.model.periodic import merge_orbits
+
+    merged = merge_orbits(paper_orbits[:1], paper_orbits)
+    assert [o.t_i for o in merged] == [o.t_i for o in paper_orbits]

@@ -310,6 +310,16 @@ def find_period1_orbits(params_or_model: Parameters | Model, periods: int = 1, *
     return sorted(orbits, key=lambda o: o.t_i)
 
 
+def merge_orbits(first: Sequence[Period1Orbit], more: Sequence[Period1Orbit]
+                 ) -> list[Period1Orbit]:
+    """``first`` plus the orbits of ``more`` that are not already among them, by impact phase."""
+    out = list(first)
+    for orbit in more:
+        if not any(_same(orbit.unknowns, o) for o in out):
+            out.append(orbit)
+    return sorted(out, key=lambda o: o.t_i)
+
+
 def _same(x, orbit: Period1Orbit, tol: float = 1e-7) -> bool:
     period = 2.0 * math.pi / orbit.omega
     dt = abs(math.remainder(x[0] - orbit.t_i, period))

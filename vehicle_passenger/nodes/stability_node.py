@@ -27,7 +27,8 @@ from vehicle_passenger import interfaces
 from vehicle_passenger.model.monitoring import (OK, ImpactPeaks, OrbitMonitor, stability_verdict,
                                                 stable_orbit)
 from vehicle_passenger.model.parameters import PARAMETER_NAMES
-from vehicle_passenger.model.periodic import find_period1_orbits, solve_period1
+from vehicle_passenger.model.periodic import (find_period1_orbits, merge_orbits,
+                                              solve_period1)
 from vehicle_passenger.model.simulate import Impact
 from vehicle_passenger.nodes.common import (IMPACT_QOS, LATCHED_QOS, WALL_CLOCK, ModelNode,
                                             stamp_to_seconds)
@@ -96,7 +97,7 @@ class StabilityNode(ModelNode):
                   if o is not None]
         if not orbits or stable_orbit(orbits) is None:
             kind = "cold" if not self.orbits else "warm+cold"
-            orbits = _merge(orbits, find_period1_orbits(self.params), self.params.period)
+            orbits = merge_orbits(orbits, find_period1_orbits(self.params))
         seconds = time.perf_counter() - start
         self.orbits = orbits
         self.computed += 1
@@ -155,17 +156,6 @@ class StabilityNode(ModelNode):
 
 def _finite(x: float) -> bool:
     return x == x and abs(x) != float("inf")
-
-
-def _merge(warm: list, cold: list, period: float) -> list:
-    """The warm-started orbits plus the cold ones not already among them."""
-    out = list(warm)
-    for o in cold:
-        if not any(abs(o.velocity_i - w.velocity_i) < 1e-6 and
-                   abs((o.t_i - w.t_i + 0.5 * period) % period - 0.5 * period) < 1e-6
-                   for w in warm):
-            out.append(o)
-    return sorted(out, key=lambda o: o.t_i % period)
 
 
 def main(args=None):
