@@ -56,8 +56,10 @@ class TerrainNode(ModelNode):
         # Only the stamp of passenger/state matters here: take it serialized (no deserialisation).
         self._ack = self.create_subscription(JointState, "passenger/state", self._on_ack,
                                              SAMPLE_QOS, raw=True)
+        self._subscribers = self._road.get_subscription_count()
+        self.resyncs = 0  # back-pressure windows restarted after a subscriber came or went
         if self.use_timers:
-            self.create_timer(TICK, self.pump)
+            self.create_timer(TICK, self._on_timer)
         self._lag = 0.0
         self.diagnostics.add("pacing", self._pacing_verdict)
         if autostart:
@@ -73,7 +75,7 @@ class TerrainNode(ModelNode):
         values = {"samples": self.next_index, "sim_time": max(self.sim_time, 0.0),
                   "acknowledged": self.acked_index + 1, "backpressure": self._backpressure(),
                   "realtime_factor": self.settings["realtime_factor"],
-                  "lag_s": self._lag}
+                  "lag_s": self._lag, "resyncs": self.resyncs}
         rtf = self.settings["realtime_factor"]
         if not self.running:
             return OK, "waiting to start", values
@@ -141,7 +143,29 @@ class TerrainNode(ModelNode):
 
     def tick(self) -> None:
         super().tick()
+        self._watch_subscribers()
         self.pump()
+
+    def _on_timer(self) -> None:
+        self._watch_subscribers()
+        self.pump()
+
+    def _watch_subscribers(self) -> None:
+        """A terrain/road subscriber came or went (e.g. a vehicle_node was killed and
+        restarted): the unacknowledged samples may have gone with it and will never be
+        acknowledged, so the back-pressure window restarts from the last published sample
+        instead of waiting for ever.  The passenger then sees (and reports) a gap."""
+        count = self._road.get_subscription_count()
+        if count == self._subscribers:
+            return
+        self._subscribers = count
+        if self.running and self.next_index - 1 > self.acked_index:
+            self.resyncs += 1
+            self.get_logger().warning(
+                f"terrain/road now has {count} subscribers: samples "
+                f"{self.acked_index + 1}..{self.next_index - 1} unacknowledged; back-pressure "
+                f"window restarted at sample {self.next_index}")
+            self.acked_index = self.next_index - 1
 
     def _on_ack(self, data: bytes) -> None:
         t = serialized_stamp(data)
