@@ -293,3 +293,41 @@ def test_passenger_node_survives_a_gap_and_a_garbage_burst(ros_context):
             assert msg.vector.x == ref.velocity_before and msg.vector.y == ref.velocity_after
     finally:
         h.close()
+
+
+# -- a flood of bad input is not a flood of /diagnostics ---------------------------------------
+
+def test_a_flood_of_bad_samples_does_not_flood_diagnostics(ros_context):
+    """Every bad message changes the ``input`` message (its counts); the level change goes out
+    at once, the count changes at most every 0.1 s, and the last count with the 1 Hz refresh."""
+    import time
+
+    from vehicle_passenger.nodes.vehicle_node import VehicleNode
+
+    h = Harness(ros_context, VehicleNode(context=ros_context, use_timers=False),
+                "terrain/road", "vehicle/state")
+    names = interfaces.ROAD_JOINTS
+    try:
+        h.feed([_msg(0.0, names, [0.0, 0.0], [0.0, 0.0])])
+        status = "vehicle_node: input"
+        h.status(status, 1)
+        history = len(h.probe.history)
+        published = h.node.diagnostics.published
+        start = time.monotonic()
+        bad = [_msg(0.0, names, [math.nan, 0.0], [0.0, 0.0])] * 20_000
+        h.feed(bad)
+        elapsed = time.monotonic() - start
+        during = h.node.diagnostics.published - published
+        # The WARN went out with the first bad message ...
+        assert spin_until(h.ex, lambda: len(h.probe.history) > history, 5.0)
+        first = h.probe.history[history]
+        assert first[:2] == (status, WARN) and first[2].startswith("1 bad terrain/road")
+        # ... then no more than one publication per 0.1 s (plus the 1 Hz refresh), far fewer
+        # than the 20000 changes of the message ...
+        assert 1 <= during <= 2 + elapsed / 0.1 + elapsed / 1.0
+        # ... and the final count arrives.
+        assert spin_until(h.ex, lambda: h.probe.statuses[status][2]["non_finite"] == "20000",
+                          5.0)
+        assert h.probe.statuses[status][1].startswith("20000 bad terrain/road samples ignored")
+    finally:
+        h.close()

@@ -67,7 +67,8 @@ TOPICS: tuple[Topic, ...] = (
     Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node",
           "status name = '<node>: <check>', hardware_id = the node's full name, level "
           "OK/WARN/ERROR, message in words, values = key/value details",
-          "1 Hz of wall time and on every change", "reliable, volatile, keep_last(100)"),
+          "1 Hz of wall time, at once on a level change, at most 10 Hz on message changes",
+          "reliable, volatile, keep_last(100)"),
     Topic("/clock", "rosgraph_msgs/msg/Clock", "terrain_node (publish_clock), replay",
           "simulation time", "one per road sample", "best_effort, volatile, keep_last(1)"),
 )

@@ -88,27 +88,37 @@ def node_descriptor(name: str) -> ParameterDescriptor:
 
 
 class Diagnostics:
-    """The node's ``/diagnostics`` statuses: published at 1 Hz of wall time and whenever a
-    check's level or message changes.
+    """The node's ``/diagnostics`` statuses: published at 1 Hz of wall time, at once whenever a
+    check's level changes, and when only its message changes (e.g. a count in it) at most every
+    ``min_interval`` seconds — a flood of bad input messages must not become a flood of
+    /diagnostics, whose keep-last(100) subscribers would then drop other nodes' statuses.
 
     A check is a function returning a verdict ``(level, message, values)``
     (:mod:`vehicle_passenger.model.monitoring`); :meth:`refresh` re-evaluates one now.
     """
 
-    def __init__(self, node: Node, period: float = 1.0, use_timer: bool = True):
+    def __init__(self, node: Node, period: float = 1.0, use_timer: bool = True,
+                 min_interval: float = 0.1):
         self._node = node
         self._checks: dict[str, Any] = {}
         self._statuses: dict[str, DiagnosticStatus] = {}
         self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
         self._period = period
+        self._min_interval = min(min_interval, period)
         self._last = -math.inf
-        self._timer = (node.create_timer(period, self.publish, clock=WALL_CLOCK)
+        self._pending = False  # a message changed and is not published yet
+        self.published = 0  # DiagnosticArray messages published
+        self._timer = (node.create_timer(self._min_interval, self.tick, clock=WALL_CLOCK)
                        if use_timer else None)
 
     def tick(self) -> None:
-        """Publish if the 1 Hz timer is overdue (for loops that drive the node themselves)."""
-        if time.monotonic() - self._last >= self._period:
+        """Publish if the 1 Hz publication (or a held-back message change) is due; the timer
+        runs this, loops that drive the node themselves call it."""
+        elapsed = time.monotonic() - self._last
+        if elapsed >= self._period:
             self.publish()
+        elif self._pending and elapsed >= self._min_interval:
+            self._send()
 
     def add(self, check: str, verdict) -> None:
         """Register ``verdict() -> (level, message, values)`` under ``check``."""
@@ -116,13 +126,20 @@ class Diagnostics:
         self.refresh(check)
 
     def refresh(self, check: str) -> None:
-        """Re-evaluate ``check``; publish at once if its level or message changed."""
+        """Re-evaluate ``check``; publish at once if its level changed, or if its message
+        changed and the last publication is at least ``min_interval`` old (else soon, from
+        :meth:`tick`)."""
         level, message, values = self._checks[check]()
         previous = self._statuses.get(check)
         status = self._status(check, level, message, values)
         self._statuses[check] = status
-        if previous is None or previous.level != status.level or previous.message != message:
+        if previous is None or previous.level != status.level:
             self._send()
+        elif previous.message != message:
+            if time.monotonic() - self._last >= self._min_interval:
+                self._send()
+            else:
+                self._pending = True
 
     def _status(self, check, level, message, values) -> DiagnosticStatus:
         return DiagnosticStatus(
@@ -152,6 +169,8 @@ class Diagnostics:
         if not self._statuses:
             return
         self._last = time.monotonic()
+        self._pending = False
+        self.published += 1
         msg = DiagnosticArray(status=list(self._statuses.values()))
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(msg)
