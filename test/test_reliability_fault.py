@@ -61,7 +61,7 @@ def _start_vehicle(domain: int) -> subprocess.Popen:
            "AMENT_PREFIX_PATH": os.environ.get("AMENT_PREFIX_PATH", sys.prefix)}
     return subprocess.Popen(
         [sys.executable, "-c", "from vehicle_passenger.nodes.vehicle_node import main; main()"],
-        env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def _stop(process: subprocess.Popen) -> None:
