@@ -134,3 +134,13 @@ def test_first_crossing_finds_a_touch_inside_one_step():
         if expect:
             assert evaluate(hit[0])[0] <= 0.0
             assert abs(hit[0] - 0.5) < 1e-6
+
+
+@pytest.mark.parametrize("case", list(_cases()))
+def test_scalar_and_vectorised_fundamental_solutions_agree(case):
+    """The event search uses the scalar form, sampling the numpy form: one formula, two codes."""
+    hom = Model.from_parameters(load_parameters(overrides=_cases()[case])).passenger.homogeneous
+    tau = np.linspace(0.0, 2.0, 41)
+    vectorised = np.array(hom.fundamental_array(tau))
+    scalar = np.array([hom.fundamental(x) for x in tau]).T
+    assert np.allclose(vectorised, scalar, rtol=1e-13, atol=1e-13)
