@@ -11,7 +11,7 @@ OUT ?= out
 
 .PHONY: demo test test-all bench venv clean
 
-$(VENV)/.stamp: requirements.txt setup.py
+$(VENV)/.stamp: requirements.txt setup.py vehicle_passenger/model/_flight_kernel.c
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
 	$(PY) -m pip install -r requirements.txt

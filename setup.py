@@ -3,7 +3,7 @@ the ament index marker, package.xml and config/ into share/vehicle_passenger."""
 
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 package_name = "vehicle_passenger"
 
@@ -16,8 +16,13 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
+    # The compiled flight loop (CPython API only; see vehicle_passenger/model/kernel.py).
+    # optional: without a C compiler the package installs and the pure-Python path runs.
+    ext_modules=[Extension("vehicle_passenger.model._flight_kernel",
+                           ["vehicle_passenger/model/_flight_kernel.c"],
+                           extra_compile_args=["-O2", "-ffp-contract=off"], optional=True)],
     install_requires=["setuptools", "numpy", "scipy", "pyyaml"],
-    zip_safe=True,
+    zip_safe=False,
     maintainer="vehicle_passenger developers",
     maintainer_email="dev@vehicle-passenger.invalid",
     description="Passenger impact dynamics in a vehicle on rough terrain (ROS 2 Jazzy).",

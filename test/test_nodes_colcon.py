@@ -42,7 +42,7 @@ def install(tmp_path_factory) -> Path:
         path = ROOT / name
         if path.is_dir():
             shutil.copytree(path, src / name,
-                            ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+                            ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so"))
         else:
             shutil.copy2(path, src / name)
     result = subprocess.run(
@@ -63,6 +63,9 @@ def test_install_layout(install):
     assert (share / "config" / "paper.yaml").is_file()
     assert (install / "share" / "ament_index" / "resource_index" / "packages" /
             "vehicle_passenger").is_file()
+    # colcon compiled the flight loop into the installed copy (setup.py ext_modules).
+    site = next((install / "lib").glob("python3*/site-packages"))
+    assert list((site / "vehicle_passenger" / "model").glob("_flight_kernel*.so"))
 
 
 def _env(install: Path, ros_context) -> dict:

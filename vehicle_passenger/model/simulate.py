@@ -17,6 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .kernel import BATCH, DONE, PAUSED, build as build_kernel
 from .events import first_crossing
 from .parameters import Parameters, ParameterError
 from .passenger import FRONT_WALL, REAR_WALL, Flight, Passenger
@@ -71,6 +72,9 @@ class SimulationOptions:
     resolution: float = 1e-12
     #: Stop with :class:`SimulationLimitError` after this many impacts (None: no limit).
     max_impacts: int | None = None
+    #: Run flights and ordinary impacts in the compiled loop of :mod:`.kernel` when it is
+    #: built (False: the pure-Python reference path, identical mathematics).
+    compiled: bool = True
 
 
 class SimulationLimitError(RuntimeError):
@@ -133,6 +137,11 @@ class Model:
         rate = max(self.passenger.homogeneous.growth_rate,
                    self._compiled_particular.max_growth_rate, 1e-300)
         return min(0.5 * self.parameters.period, 1.0 / rate)
+
+    @cached_property
+    def kernel(self):
+        """The compiled flight loop for this model (:mod:`.kernel`), None if not built."""
+        return build_kernel(self)
 
     def flight(self, t0: float, theta0: float, theta_dot0: float) -> Flight:
         return Flight(self.passenger.homogeneous, self._compiled_particular, t0, theta0, theta_dot0)
@@ -333,9 +342,12 @@ def advance(model: Model, state: MotionState, t_end: float, options: SimulationO
     """Advance ``state`` in place to ``t_end``, appending impacts (and motion segments).
 
     The one place where flights, impacts and contacts follow each other; :func:`simulate` runs
-    it once over the whole span, :class:`.streaming.StreamingPassenger` once per sample.
+    it once over the whole span, :class:`.streaming.StreamingPassenger` once per sample.  With
+    ``options.compiled`` the flights and ordinary impacts run in the compiled loop of
+    :mod:`.kernel`, which hands every other event back to the rules below.
     """
     p = model.passenger
+    run = model.kernel.run if options.compiled and model.kernel is not None else None
     stalled = 0  # events in a row without time passing
     while state.t < t_end or pending is not None:
         if state.contact and pending is None:
@@ -349,7 +361,36 @@ def advance(model: Model, state: MotionState, t_end: float, options: SimulationO
                 return
             state.contact, state.theta_dot, state.tangential = 0, 0.0, True
             continue
-        if pending is None:
+        if pending is None and run is not None and not state.tangential:
+            batch = BATCH
+            if options.max_impacts is not None:
+                batch = min(batch, options.max_impacts - len(impacts))
+            status, t, theta, theta_dot, records, hit = run(
+                state.t, state.theta, state.theta_dot, t_end, state.last_impact[FRONT_WALL],
+                state.last_impact[REAR_WALL], options.sticking_velocity,
+                options.chatter_interval, options.resolution, batch)
+            for t_hit, wall, before, after, energy in records:
+                impacts.append(Impact(t_hit, wall, before, after, energy))
+                if segments is not None:
+                    segments.append(Segment(state.t, t_hit, 0, state.theta, state.theta_dot))
+                state.last_impact[wall] = t_hit
+                state.t, state.theta, state.theta_dot = t_hit, p.wall_angle(wall), after
+                if progress is not None:
+                    progress(t_hit)
+            if records:
+                stalled = 0
+            if status == DONE:
+                if segments is not None and state.t < t_end:
+                    segments.append(Segment(state.t, t_end, 0, state.theta, state.theta_dot))
+                state.t, state.theta, state.theta_dot = t, theta, theta_dot
+                return
+            if status == PAUSED:
+                _check_limit(options, impacts, state)
+                continue
+            t_hit, wall, before = hit  # an impact for the rules below
+            if segments is not None:
+                segments.append(Segment(state.t, t_hit, 0, state.theta, state.theta_dot))
+        elif pending is None:
             flight = model.flight(state.t, state.theta, state.theta_dot)
             hit = model.next_impact(flight, t_end, tangential_start=state.tangential)
             state.tangential = False
@@ -382,9 +423,13 @@ def advance(model: Model, state: MotionState, t_end: float, options: SimulationO
             state.contact, state.theta_dot = wall, 0.0
         elif chatter and after == 0.0:
             state.tangential = True
-        if options.max_impacts is not None and len(impacts) >= options.max_impacts:
-            raise SimulationLimitError(f"stopped after {len(impacts)} impacts at "
-                                       f"t = {state.t:.6g} s", None)  # type: ignore[arg-type]
+        _check_limit(options, impacts, state)
+
+
+def _check_limit(options: SimulationOptions, impacts: list[Impact], state: MotionState) -> None:
+    if options.max_impacts is not None and len(impacts) >= options.max_impacts:
+        raise SimulationLimitError(f"stopped after {len(impacts)} impacts at "
+                                   f"t = {state.t:.6g} s", None)  # type: ignore[arg-type]
 
 
 def simulate(model: Model | Parameters, t0: float, theta0: float, theta_dot0: float,
