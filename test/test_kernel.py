@@ -110,6 +110,17 @@ def test_impact_limits_and_progress_are_the_same_on_both_paths():
     assert seen[True] == pytest.approx(seen[False], abs=1e-12) and len(seen[True]) == 7
 
 
+def test_a_model_pickles_after_it_has_built_its_kernel():
+    # (multiprocessing sends models to worker processes)
+    import pickle
+
+    model = Model.from_parameters(load_parameters())
+    first = simulate(model, 0.0, 0.0, 0.0, 5.0)
+    assert model.kernel is not None
+    copy = pickle.loads(pickle.dumps(model))
+    _assert_same(simulate(copy, 0.0, 0.0, 0.0, 5.0), first)
+
+
 def test_long_runs_return_to_python_in_batches():
     # More impacts than one batch of the compiled loop: the hand-over between batches must not
     # lose or repeat an impact.

@@ -143,6 +143,12 @@ class Model:
         """The compiled flight loop for this model (:mod:`.kernel`), None if not built."""
         return build_kernel(self)
 
+    def __getstate__(self) -> dict:
+        # The compiled kernel does not pickle; it is rebuilt from the rest on first use.
+        state = dict(self.__dict__)
+        state.pop("kernel", None)
+        return state
+
     def flight(self, t0: float, theta0: float, theta_dot0: float) -> Flight:
         return Flight(self.passenger.homogeneous, self._compiled_particular, t0, theta0, theta_dot0)
 
