@@ -199,3 +199,24 @@ def write_synthetic_recording(path, n_samples: int = 200, **writer_options):
             writer.write(name, serialize_message(msg), log)
             out.append((name, canonical(msg), log))
     return out
+
+
+def rosbags_stamps_and_marks(path):
+    """Read a recording with rosbags alone (its schemas, no package code): ``(stamps, marks)``
+    with ``stamps = {topic: [header stamp ns, ...]}`` of the JointState topics in log-time
+    order and ``marks = [(log time ns, {key: value}), ...]`` of ``/recorder/gaps``."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    stamps: dict[str, list[int]] = {}
+    marks = []
+    with AnyReader([path], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        for connection, timestamp, raw in reader.messages():
+            if connection.msgtype == "sensor_msgs/msg/JointState":
+                msg = reader.deserialize(raw, connection.msgtype)
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                stamps.setdefault(connection.topic, []).append(stamp)
+            elif connection.topic.endswith("/recorder/gaps"):
+                msg = reader.deserialize(raw, connection.msgtype)
+                marks.append((timestamp, {kv.key: kv.value for kv in msg.values}))
+    return stamps, marks

@@ -139,3 +139,80 @@ def test_monitor_settling_and_missing_impacts():
     assert level == WARN and "no front-wall impact" in message
     none = OrbitMonitor(2 * math.pi, 1, None, None, 0.0)
     assert none.verdict()[0] == OK
+
+
+def test_gap_detector_finds_a_gap_from_the_first_interval():
+    from vehicle_passenger.model.monitoring import Gap, GapDetector
+
+    detector = GapDetector("road")
+    stamps = [k / 1000 for k in range(5)] + [0.010, 0.011, 0.011, 0.0105, 0.012]
+    found = [g for g in (detector.step(t) for t in stamps) if g is not None]
+    # 0.004 -> 0.010 at 1 ms: 5 samples (0.005 ... 0.009) are missing; the repeated and the
+    # backwards stamp are ignored and do not end a gap.
+    assert found == [Gap("road", 0.004, 0.010, 5, 0.001)]
+    assert detector.gaps == 1 and detector.missing == 5 and detector.last_time == 0.012
+    assert "between 0.004000 s and 0.010000 s (5 missing)" in found[0].describe()
+    # A step just inside gap_factor × the nominal interval is not a gap; just outside, it is.
+    detector = GapDetector("road", gap_factor=1.5)
+    assert [detector.step(t) for t in (0.0, 0.002, 0.0049)] == [None, None, None]
+    assert detector.step(0.0080001) is not None
+
+
+def test_sample_gate_counts_the_gaps_of_its_detector_and_names_its_first_stamp():
+    gate = SampleGate(NAMES, gap_factor=2.0)
+    for t in (3.0, 3.001, 3.0025, 3.0031):  # 1.5 ms < 2 × 1 ms: not a gap
+        assert gate.check(t, NAMES, [0, 0], [0, 0]) is None
+    assert gate.counts["gap"] == 0 and gate.nominal_interval == pytest.approx(0.001)
+    gate.gap_factor = 1.5
+    assert gate.stamps.gap_factor == 1.5
+    gate.check(3.0051, NAMES, [0, 0], [0, 0])  # 2 ms > 1.5 × 1 ms
+    assert gate.counts["gap"] == 1
+    level, message, values = gate.verdict("road")
+    assert values["first_stamp"] == 3.0
+    fresh = SampleGate(NAMES)
+    fresh.check(12.5, NAMES, [0, 0], [0, 0])
+    level, message, values = fresh.verdict("road")
+    assert level == OK and "since t = 12.500000 s" in message
+
+
+def test_stream_gaps_verdict_names_each_topic_with_its_last_gap():
+    from vehicle_passenger.model.monitoring import StreamGaps
+
+    gaps = StreamGaps(["/a", "/b", "/c"])
+    assert gaps.verdict()[0] == OK
+    for k in range(10):
+        gaps.step("/a", k * 0.001)
+        gaps.step("/b", k * 0.01)
+        gaps.step("/c", k * 0.001)
+    assert gaps.step("/a", 0.5) is not None and gaps.step("/a", 0.501) is None
+    assert gaps.step("/a", 0.6) is not None
+    assert gaps.step("/b", 0.5) is not None
+    level, message, values = gaps.verdict()
+    assert level == WARN
+    assert "2 gaps in /a (588 samples missing), the last between 0.501000 s and 0.600000 s " \
+           "(98 missing)" in message
+    assert "1 gap in /b (40 samples missing)" in message and "/c" not in message
+    assert values["gaps"] == 3 and values["missing samples"] == 628 and values["gaps /c"] == 0
+    gaps.gap_factor = 1000.0
+    assert all(d.gap_factor == 1000.0 for d in gaps.detectors.values())
+
+
+def test_gap_marks_round_trip_exactly_and_reject_bad_values():
+    import random
+
+    from vehicle_passenger.model.monitoring import Gap
+    from vehicle_passenger.recording.marks import gap_from_mark_values, gap_mark_values
+
+    rng = random.Random(6)
+    for _ in range(2000):
+        start_ns = rng.randrange(0, 10**13)
+        end_ns = start_ns + rng.randrange(1, 10**11)
+        gap = Gap("/vehicle/state", start_ns / 1e9, end_ns / 1e9, rng.randrange(1, 10**6),
+                  rng.randrange(1, 10**7) / 1e9)
+        assert gap_from_mark_values(dict(gap_mark_values(gap))) == gap
+    good = dict(gap_mark_values(Gap("/x", 1.0, 2.0, 999, 0.001)))
+    for key, value in (("start", "soon"), ("end", "0.5"), ("missing", "1.5")):
+        with pytest.raises(ValueError):
+            gap_from_mark_values({**good, key: value})
+    with pytest.raises(ValueError, match="without interval"):
+        gap_from_mark_values({k: v for k, v in good.items() if k != "interval"})

@@ -18,8 +18,7 @@ def _record(ros_context, path, *, bag_dir=False, chunk_size=4096, executor_class
     from rclpy.experimental import EventsExecutor
     from rclpy.parameter import Parameter
 
-    from vehicle_passenger.interfaces import TOPICS
-    from vehicle_passenger.nodes.recorder_node import RecorderNode
+    from vehicle_passenger.nodes.recorder_node import RecorderNode, recorded_topics
     from vehicle_passenger.recording.qos import parse_qos, to_rclpy
     from vehicle_passenger.recording.schemas import message_class
 
@@ -29,7 +28,8 @@ def _record(ros_context, path, *, bag_dir=False, chunk_size=4096, executor_class
         Parameter("diagnostics_period", value=3600.0)])
     source = rclpy.create_node("source", context=ros_context)
     publishers = {t.name: source.create_publisher(message_class(t.type), t.name,
-                                                  to_rclpy(parse_qos(t.qos))) for t in TOPICS}
+                                                  to_rclpy(parse_qos(t.qos)))
+                  for t in recorded_topics(record_clock=True)}
     executor = (executor_class or EventsExecutor)(context=ros_context)
     executor.add_node(recorder)
     executor.add_node(source)
@@ -105,13 +105,14 @@ def test_every_published_message_reads_back_with_two_independent_readers(ros_con
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.experimental import EventsExecutor
 
-    from vehicle_passenger.interfaces import TOPICS
+    from vehicle_passenger.nodes.recorder_node import recorded_topics
 
     path = tmp_path / "drive.mcap"
     executor_class = {"EventsExecutor": EventsExecutor,
                       "SingleThreadedExecutor": SingleThreadedExecutor}[executor_name]
     expected = _record(ros_context, path, executor_class=executor_class)
-    assert {topic for topic, *_ in expected} == {"/" + t.name.lstrip("/") for t in TOPICS}
+    assert {topic for topic, *_ in expected} == {"/" + t.name.lstrip("/")
+                                                 for t in recorded_topics(record_clock=True)}
 
     via_mcap_ros2 = _read_mcap_ros2(path)
     assert len(via_mcap_ros2) == len(expected)

@@ -33,6 +33,16 @@ ORBIT_COLUMNS = ("t_i", "phase_i", "velocity_i", "t_j", "velocity_j", "eig1_re",
 
 SAMPLE_QOS = "reliable, volatile, keep_last(1000)"
 
+#: The sample streams: one message per sample, stamped in simulation time, at a nominal rate
+#: (the recorder and the reader look for gaps in these).
+SAMPLE_TOPICS = ("terrain/road", "vehicle/state", "passenger/state")
+#: Where the recorder marks a gap it saw in a sample stream (written into the recording and
+#: published); its values are :data:`GAP_MARK_KEYS`.
+GAPS_TOPIC = "recorder/gaps"
+#: Keys of a gap mark's ``values``: the resolved topic name, start and end (s, the stamps on
+#: either side of the gap, 9 decimals: exact ns), samples missing, nominal sample interval (s).
+GAP_MARK_KEYS = ("topic", "start", "end", "missing", "interval")
+
 TOPICS: tuple[Topic, ...] = (
     Topic("terrain/road", "sensor_msgs/msg/JointState", "terrain_node",
           "header.stamp = simulation time; name = [front_road, rear_road]; "
@@ -64,6 +74,15 @@ TOPICS: tuple[Topic, ...] = (
           "energy_1 (J), energy_2 (J)",
           "on every recomputation (parameter change)",
           "reliable, transient_local, keep_last(1)"),
+    Topic(GAPS_TOPIC, "diagnostic_msgs/msg/DiagnosticStatus", "recorder_node",
+          "one gap the recorder saw in a sample topic (a stamp step > gap_factor × the "
+          "topic's first interval): level = WARN; name = '<recorder>: gap'; hardware_id = the "
+          "recorder's full name; message in words; values: topic (the resolved name), start "
+          "(s, the last stamp before the gap), end (s, the first stamp after it), missing "
+          "(samples, round((end - start)/interval) - 1), interval (s, the nominal sample "
+          "interval). Written into the recording by the recorder itself (log time = the "
+          "simulation time the gap ended), not subscribed to",
+          "one per gap", "reliable, volatile, keep_last(100)"),
     Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "every node",
           "status name = '<node>: <check>', hardware_id = the node's full name, level "
           "OK/WARN/ERROR, message in words, values = key/value details",

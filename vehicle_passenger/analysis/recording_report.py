@@ -1,6 +1,7 @@
 """Analysis of a recording: summary, impact table (CSV) and plots (PNG, matplotlib Agg).
 
-* :func:`summarize` -> a JSON-ready dict: duration, samples per stream, gaps, impacts per wall,
+* :func:`summarize` -> a JSON-ready dict: duration, samples per stream, gaps (found in the
+  stamps afterwards, and those the recorder marked while recording), impacts per wall,
   the largest impact velocity and energy, the warnings/errors seen on ``/diagnostics``;
 * :func:`write_impacts_csv`: one row per impact (time s, wall, velocity before/after rad/s,
   energy J, excitation phase rad);
@@ -75,6 +76,8 @@ def summarize(rec: Recording, params: Parameters, parameters_source: str) -> dic
         "gaps": [{"topic": g.topic, "start": g.start, "end": g.end, "missing": g.missing}
                  for g in rec.gaps],
         "missing_samples": int(sum(g.missing for g in rec.gaps)),
+        "marked_gaps": [{"topic": g.topic, "start": g.start, "end": g.end, "missing": g.missing}
+                        for g in rec.marked_gaps],
         "missing_sequence": {name: t.missing_sequence for name, t in rec.topics.items()
                              if t.missing_sequence},
         "impacts": {
@@ -278,6 +281,17 @@ def summary_text(summary: dict) -> str:
             lines.append(f"  ... and {len(gaps) - 10} more")
     else:
         lines.append("gaps: none")
+    marked = summary["marked_gaps"]
+    if marked:
+        lines.append(f"gaps marked by the recorder: {len(marked)} "
+                     f"({sum(g['missing'] for g in marked)} samples missing)")
+        for g in marked[:10]:
+            lines.append(f"  {g['topic']}: {g['start']:.6f} s -> {g['end']:.6f} s "
+                         f"({g['missing']} missing)")
+        if len(marked) > 10:
+            lines.append(f"  ... and {len(marked) - 10} more")
+    else:
+        lines.append("gaps marked by the recorder: none")
     for topic, missing in summary["missing_sequence"].items():
         lines.append(f"lost: {topic}: {missing} messages missing from the sequence numbers")
     imp = summary["impacts"]

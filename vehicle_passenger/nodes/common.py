@@ -111,6 +111,15 @@ class Diagnostics:
         self._timer = (node.create_timer(self._min_interval, self.tick, clock=WALL_CLOCK)
                        if use_timer else None)
 
+    @property
+    def period(self) -> float:
+        """Seconds of wall time between the periodic publications of every status."""
+        return self._period
+
+    @period.setter
+    def period(self, value: float) -> None:
+        self._period = float(value)
+
     def tick(self) -> None:
         """Publish if the 1 Hz publication (or a held-back message change) is due; the timer
         runs this, loops that drive the node themselves call it."""

@@ -12,6 +12,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from vehicle_passenger.model.monitoring import DEFAULT_GAP_FACTOR
+
 
 @dataclass(frozen=True)
 class NodeParameterSpec:
@@ -92,9 +94,11 @@ NODE_PARAMETER_SPECS: tuple[NodeParameterSpec, ...] = (
        ("passenger_node",), read_only=True),
     _N("theta_dot0", "double", 0.0, "rad/s", "initial relative angular velocity Θ̇(t0)",
        ("passenger_node",), read_only=True),
-    _N("gap_factor", "double", 1.5, "–",
-       "an input interval longer than gap_factor × the nominal (first) interval counts as a gap",
-       _INPUT_NODES, 1.0, exclusive_minimum=True),
+    _N("gap_factor", "double", DEFAULT_GAP_FACTOR, "–",
+       "an interval between two samples longer than gap_factor × the stream's nominal (first) "
+       "interval counts as a gap (the input of vehicle_node and passenger_node; every sample "
+       "topic the recorder_node records, where each gap is marked in the recording)",
+       (*_INPUT_NODES, "recorder_node"), 1.0, exclusive_minimum=True),
     _N("velocity_limit", "double", 10.0, "rad/s",
        "ERROR when an impact's |Θ̇| just before exceeds this", ("stability_node",), 0.0,
        exclusive_minimum=True),

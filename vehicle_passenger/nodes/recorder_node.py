@@ -20,6 +20,14 @@ parameters (stored in the recording's ``vehicle_passenger/parameters`` metadata 
 pipeline's parameters file).  A failure to write (unwritable path, disk full) is reported once on
 stderr and as ERROR on ``/diagnostics``; the node keeps running and stops writing.
 
+Gaps: on every sample topic (:data:`~vehicle_passenger.interfaces.SAMPLE_TOPICS`) a stamp step
+longer than ``gap_factor`` times the topic's first interval
+(:class:`~vehicle_passenger.model.monitoring.GapDetector`) — e.g. a publisher killed and
+restarted — is marked: a ``diagnostic_msgs/DiagnosticStatus`` written into the recording on
+``recorder/gaps`` (log time = the simulation time the gap ended, so it is as durable as the
+samples around it) and published there, and the ``<recorder>: gaps`` status on
+``/diagnostics`` turns WARN naming each topic's last gap (start, end, samples missing).
+
 Usable in any executor: ``executor.add_node(RecorderNode(context=ctx))``; call
 :meth:`RecorderNode.close` (or ``destroy_node``) to finish the file.
 """
@@ -30,15 +38,20 @@ import struct
 import sys
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
 
-from vehicle_passenger.interfaces import TOPICS
+from vehicle_passenger.interfaces import GAPS_TOPIC, SAMPLE_TOPICS, TOPICS, TOPICS_BY_NAME
+from vehicle_passenger.model.monitoring import ERROR, OK, WARN, Gap, StreamGaps
 from vehicle_passenger.model.parameters import PARAMETER_SPECS
+from vehicle_passenger.nodes.common import Diagnostics, node_descriptor
+from vehicle_passenger.nodes.parameters import NODE_SPECS_BY_NAME
+from vehicle_passenger.recording.marks import gap_mark_values
 from vehicle_passenger.recording.qos import parse_qos, to_rclpy
 from vehicle_passenger.recording.schemas import message_class, stamp_field
 from vehicle_passenger.recording.writer import (DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE,
@@ -48,12 +61,15 @@ DIAGNOSTICS_TOPIC = "/diagnostics"
 CLOCK_TOPIC = "/clock"
 #: Topics whose stamps are not simulation time (they do not advance the recorder's clock).
 NODE_CLOCK_TOPICS = (DIAGNOSTICS_TOPIC,)
+#: Topics the recorder writes itself (not subscribed to: a recording holds its own marks only).
+OWN_TOPICS = (GAPS_TOPIC,)
 _STAMP = struct.Struct("<iI")
 
 
 def recorded_topics(record_clock: bool):
     """The TOPICS the recorder subscribes to."""
-    return [t for t in TOPICS if record_clock or t.name != CLOCK_TOPIC]
+    return [t for t in TOPICS if (record_clock or t.name != CLOCK_TOPIC)
+            and t.name not in OWN_TOPICS]
 
 
 class RecorderNode(Node):
@@ -86,6 +102,8 @@ class RecorderNode(Node):
             type=ParameterType.PARAMETER_DOUBLE,
             description="period of the recorder's /diagnostics status (s, wall time)",
             floating_point_range=[FloatingPointRange(from_value=0.01, to_value=3600.0)]))
+        self.declare_parameter("gap_factor", NODE_SPECS_BY_NAME["gap_factor"].default,
+                               node_descriptor("gap_factor"))
         for spec in PARAMETER_SPECS:
             self.declare_parameter(spec.name, float(spec.default), ParameterDescriptor(
                 type=ParameterType.PARAMETER_DOUBLE, read_only=True,
@@ -94,6 +112,8 @@ class RecorderNode(Node):
 
         self.sim_now_ns = 0
         self.received: dict[str, int] = {}
+        #: the gaps marked so far (resolved topic names), in the order they ended
+        self.marked_gaps: list[Gap] = []
         self.dropped = 0
         self.error: str | None = None
         self.writer: RecordingWriter | None = None
@@ -109,34 +129,42 @@ class RecorderNode(Node):
         except (RecordingError, ValueError) as exc:
             self._fail(str(exc))
 
-        self._diagnostics = self.create_publisher(
-            DiagnosticArray, DIAGNOSTICS_TOPIC,
-            to_rclpy(parse_qos(next(t.qos for t in TOPICS if t.name == DIAGNOSTICS_TOPIC))))
+        gaps_topic = TOPICS_BY_NAME[GAPS_TOPIC]
+        self._gaps_topic = self.resolve_topic_name(gaps_topic.name)
+        self._gap_publisher = self.create_publisher(
+            message_class(gaps_topic.type), gaps_topic.name, to_rclpy(parse_qos(gaps_topic.qos)))
+        self.gaps = StreamGaps([self.resolve_topic_name(name) for name in SAMPLE_TOPICS],
+                               self.get_parameter("gap_factor").value)
+        # Before the subscriptions: the first statuses are not recorded by this very recorder.
+        self.diagnostics = Diagnostics(self, period=self.get_parameter("diagnostics_period").value)
+        self.diagnostics.add("recording", self._recording_verdict)
+        self.diagnostics.add("gaps", self.gaps.verdict)
         self._subscriptions_by_topic = {}
         for topic in recorded_topics(self.get_parameter("record_clock").value):
-            qos = parse_qos(topic.qos)
             resolved = self.resolve_topic_name(topic.name)
-            if self.writer is not None and not self.writer.failed:
-                try:
-                    self.writer.add_topic(resolved, topic.type, qos)
-                except RecordingError as exc:
-                    self._fail(str(exc))
+            self._add_channel(resolved, topic)
             self.received[resolved] = 0
             self._subscriptions_by_topic[resolved] = self.create_subscription(
                 message_class(topic.type), topic.name, self._make_callback(resolved, topic),
-                to_rclpy(qos), raw=True)
+                to_rclpy(parse_qos(topic.qos)), raw=True)
+        self._add_channel(self._gaps_topic, gaps_topic)  # last: the other channels keep their ids
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         interval = self.get_parameter("chunk_interval").value
         self._tick_timer = self.create_timer(min(0.25, interval / 4), self._tick, clock=steady)
-        self._diagnostics_timer = self.create_timer(
-            self.get_parameter("diagnostics_period").value, self.publish_diagnostics,
-            clock=steady)
 
     # -- recording -------------------------------------------------------------------------
+
+    def _add_channel(self, resolved: str, topic) -> None:
+        if self.writer is not None and not self.writer.failed:
+            try:
+                self.writer.add_topic(resolved, topic.type, parse_qos(topic.qos))
+            except RecordingError as exc:
+                self._fail(str(exc))
 
     def _make_callback(self, resolved: str, topic):
         stamped = stamp_field(topic.type) is not None
         advances_clock = stamped and topic.name not in NODE_CLOCK_TOPICS
+        sample_stream = topic.name in SAMPLE_TOPICS
 
         def callback(data: bytes) -> None:
             stamp = None
@@ -149,8 +177,25 @@ class RecorderNode(Node):
                     self.sim_now_ns = stamp
             count = self.received[resolved] = self.received[resolved] + 1
             self._record(resolved, data, self.sim_now_ns, stamp, count)
+            if sample_stream and stamp is not None:
+                gap = self.gaps.step(resolved, stamp / 1e9)
+                if gap is not None:
+                    self._mark(gap)
 
         return callback
+
+    def _mark(self, gap: Gap) -> None:
+        """Write the gap's mark into the recording, publish it, refresh the ``gaps`` status."""
+        self.marked_gaps.append(gap)
+        mark = DiagnosticStatus(
+            level=bytes([WARN]), name=f"{self.get_name()}: gap", message=gap.describe(),
+            hardware_id=self.get_fully_qualified_name(),
+            values=[KeyValue(key=k, value=v) for k, v in gap_mark_values(gap)])
+        data = serialize_message(mark)
+        self._record(self._gaps_topic, data, self.sim_now_ns, None, len(self.marked_gaps))
+        self._gap_publisher.publish(data)
+        self.get_logger().warning(f"gap: {gap.describe()}", throttle_duration_sec=1.0)
+        self.diagnostics.refresh("gaps")
 
     def _record(self, topic: str, data: bytes, log_time: int, publish_time, sequence) -> None:
         if self.writer is None or self.writer.failed or self.writer.closed:
@@ -176,8 +221,8 @@ class RecorderNode(Node):
             print(f"{self.get_name()}: error: {reason}; recording stopped", file=sys.stderr,
                   flush=True)
             self.get_logger().error(f"{reason}; recording stopped")
-            if hasattr(self, "_diagnostics"):
-                self.publish_diagnostics()
+            if hasattr(self, "diagnostics"):
+                self.diagnostics.refresh("recording")
 
     def close(self) -> None:
         """Finish the recording (last chunk, metadata, summary).  Idempotent."""
@@ -202,6 +247,10 @@ class RecorderNode(Node):
                     isinstance(p.value, float) and p.value > 0):
                 return SetParametersResult(successful=False,
                                            reason=f"{p.name} must be > 0 s, got {p.value!r}")
+            if p.name == "gap_factor":
+                reason = NODE_SPECS_BY_NAME["gap_factor"].check(p.value)
+                if reason:
+                    return SetParametersResult(successful=False, reason=f"gap_factor {reason}")
         writer = getattr(self, "writer", None)
         for p in parameters:
             if writer is not None and p.name == "chunk_size":
@@ -209,25 +258,21 @@ class RecorderNode(Node):
             if writer is not None and p.name == "chunk_interval":
                 writer.chunk_interval = p.value
                 self._tick_timer.timer_period_ns = int(min(0.25, p.value / 4) * 1e9)
-            if p.name == "diagnostics_period" and hasattr(self, "_diagnostics_timer"):
-                self._diagnostics_timer.timer_period_ns = int(p.value * 1e9)
+            if p.name == "diagnostics_period" and hasattr(self, "diagnostics"):
+                self.diagnostics.period = p.value
+            if p.name == "gap_factor" and hasattr(self, "gaps"):
+                self.gaps.gap_factor = p.value
         return SetParametersResult(successful=True)
 
-    def status(self) -> DiagnosticStatus:
-        """The recorder's ``<node>: recording`` status."""
+    def _recording_verdict(self):
+        """The recorder's ``<node>: recording`` check: ``(level, message, values)``."""
         writer = self.writer
-        status = DiagnosticStatus()
-        status.name = f"{self.get_name()}: recording"
-        status.hardware_id = self.get_fully_qualified_name()
         if self.error is not None:
-            status.level = DiagnosticStatus.ERROR
-            status.message = f"not recording: {self.error}"
+            level, message = ERROR, f"not recording: {self.error}"
         elif writer is not None and writer.closed:
-            status.level = DiagnosticStatus.OK
-            status.message = f"recording closed: {writer.path}"
+            level, message = OK, f"recording closed: {writer.path}"
         else:
-            status.level = DiagnosticStatus.OK
-            status.message = f"recording to {writer.path}"
+            level, message = OK, f"recording to {writer.path}"
         stats = writer.statistics if writer is not None else None
         values = [
             ("file", str(writer.path) if writer is not None else
@@ -238,16 +283,15 @@ class RecorderNode(Node):
             ("dropped", str(self.dropped)),
             ("errors", self.error or ""),
             ("simulation time (s)", f"{self.sim_now_ns / 1e9:.9f}"),
+            ("gaps marked", str(len(self.marked_gaps))),
         ]
         values += [(f"messages {topic}", str(count)) for topic, count in self.received.items()]
-        status.values = [KeyValue(key=k, value=v) for k, v in values]
-        return status
+        return level, message, dict(values)
 
     def publish_diagnostics(self) -> None:
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [self.status()]
-        self._diagnostics.publish(array)
+        """Publish every status now (else: 1 per ``diagnostics_period``, and at once on a level
+        change, at most 10 Hz on message changes)."""
+        self.diagnostics.publish()
 
 
 def main(args=None) -> int:

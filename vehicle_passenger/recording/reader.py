@@ -20,9 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from vehicle_passenger.interfaces import (CHASSIS_JOINTS, PASSENGER_JOINTS, ROAD_JOINTS,
-                                          TOPICS_BY_NAME)
+from vehicle_passenger.interfaces import (CHASSIS_JOINTS, GAPS_TOPIC, PASSENGER_JOINTS,
+                                          ROAD_JOINTS, SAMPLE_TOPICS, TOPICS_BY_NAME)
+from vehicle_passenger.model.monitoring import DEFAULT_GAP_FACTOR, Gap, missing_samples
 from vehicle_passenger.recording.cdr import STAMP_OFFSET, joint_state_layout
+from vehicle_passenger.recording.marks import gap_from_mark_values
 from vehicle_passenger.recording.scan import Scan, byte_rows, merge_scans, scan
 from vehicle_passenger.recording.schemas import message_class
 from vehicle_passenger.recording.writer import PARAMETERS_METADATA_NAME
@@ -43,13 +45,14 @@ SAMPLE_STREAMS = {
     "vehicle/state": ("chassis", CHASSIS_DTYPE, CHASSIS_JOINTS),
     "passenger/state": ("passenger", PASSENGER_DTYPE, PASSENGER_JOINTS),
 }
+assert tuple(SAMPLE_STREAMS) == SAMPLE_TOPICS
 IMPACTS_TOPIC = "passenger/impacts"
 ORBITS_TOPIC = "stability/orbits"
 DIAGNOSTICS_TOPIC = "/diagnostics"
 #: Files at least this large (bytes) get a progress bar while loading (on a terminal).
 PROGRESS_MIN_BYTES = 20_000_000
-#: A step between stamps larger than this many nominal sample intervals is a gap.
-GAP_FACTOR = 1.5
+#: A step between stamps larger than this many nominal (median) sample intervals is a gap.
+GAP_FACTOR = DEFAULT_GAP_FACTOR
 
 
 @dataclass(frozen=True)
@@ -64,16 +67,6 @@ class TopicSummary:
     #: sequence numbers absent between the first and the last recorded one (the recorder numbers
     #: the messages it receives 1, 2, ...; 0 = unnumbered, not checked)
     missing_sequence: int = 0
-
-
-@dataclass(frozen=True)
-class Gap:
-    """Samples missing from a stream: stamps jump from ``start`` to ``end`` (s)."""
-
-    topic: str
-    start: float
-    end: float
-    missing: int  # samples missing, estimated from the stream's median sample interval
 
 
 @dataclass(frozen=True)
@@ -100,7 +93,10 @@ class Recording:
 
     The ``t`` of a sample stream is its header stamp (simulation time).  ``counts`` are messages
     per recorded topic name; ``duration`` is the span of log times (s); ``gaps`` lists missing
-    samples; ``parameters`` are the model parameters stored in the recording (or None).
+    samples found afterwards in the stamps (the median interval is the nominal one);
+    ``marked_gaps`` the gaps the recorder marked while recording (``recorder/gaps``; topics
+    named as in ``gaps``, i.e. relative when they are TOPICS); ``parameters`` are the model
+    parameters stored in the recording (or None).
     """
 
     path: Path
@@ -117,6 +113,7 @@ class Recording:
     complete: bool
     problems: tuple[str, ...] = ()
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    marked_gaps: tuple[Gap, ...] = ()
 
     @property
     def counts(self) -> dict[str, int]:
@@ -197,8 +194,8 @@ def _find_gaps(topic: str, t: np.ndarray) -> list[Gap]:
     if not nominal > 0:
         return []
     where = np.nonzero(dt > GAP_FACTOR * nominal)[0]
-    return [Gap(topic, float(t[i]), float(t[i + 1]),
-                max(1, int(round(float(dt[i]) / nominal)) - 1)) for i in where]
+    return [Gap(topic, float(t[i]), float(t[i + 1]), missing_samples(float(dt[i]), nominal),
+                nominal) for i in where]
 
 
 def bag_files(path: Path) -> list[Path]:
@@ -309,6 +306,7 @@ def recording_from_scan(result: Scan) -> Recording:
     arrays["impacts"] = _decode_impacts(result, indices(IMPACTS_TOPIC))
     arrays["diagnostics"] = _decode_diagnostics(result, indices(DIAGNOSTICS_TOPIC))
     orbits = _decode_orbits(result, indices(ORBITS_TOPIC))
+    marked_gaps = _decode_gap_marks(result, indices(GAPS_TOPIC), problems)
 
     parameters = None
     stored = result.metadata_named(PARAMETERS_METADATA_NAME)
@@ -323,7 +321,8 @@ def recording_from_scan(result: Scan) -> Recording:
     metadata = {name: values for name, values in result.metadata}
     return Recording(path=result.path, orbits=orbits, topics=topics, duration=duration,
                      gaps=tuple(gaps), parameters=parameters, complete=result.complete,
-                     problems=tuple(problems), metadata=metadata, **arrays)
+                     problems=tuple(problems), metadata=metadata, marked_gaps=marked_gaps,
+                     **arrays)
 
 
 def _deserialize(result: Scan, idx: np.ndarray, type_name: str):
@@ -352,6 +351,19 @@ def _decode_diagnostics(result: Scan, idx: np.ndarray) -> np.ndarray:
             level = status.level if isinstance(status.level, int) else ord(status.level)
             rows.append((t, stamp, status.name, level, status.message))
     return np.array(rows, dtype=DIAGNOSTIC_DTYPE)
+
+
+def _decode_gap_marks(result: Scan, idx: np.ndarray, problems: list[str]) -> tuple[Gap, ...]:
+    marks = []
+    for _, msg in _deserialize(result, idx, TOPICS_BY_NAME[GAPS_TOPIC].type):
+        try:
+            gap = gap_from_mark_values({kv.key: kv.value for kv in msg.values})
+        except ValueError as exc:
+            problems.append(f"{GAPS_TOPIC}: skipped {exc}")
+            continue
+        relative = next((r for r in SAMPLE_TOPICS if _match(gap.topic, r)), gap.topic)
+        marks.append(Gap(relative, gap.start, gap.end, gap.missing, gap.interval))
+    return tuple(sorted(marks, key=lambda g: (g.end, g.topic)))
 
 
 def _decode_orbits(result: Scan, idx: np.ndarray) -> tuple[OrbitSet, ...]:
