@@ -65,3 +65,11 @@ def ros_context():
     finally:
         rclpy.try_shutdown(context=context)
         lock.close()
+
+
+@pytest.fixture(scope="session")
+def colcon_install(tmp_path_factory) -> Path:
+    """The install prefix of a ``colcon build`` of this tree, built once per test session."""
+    from colcon_support import colcon_build
+
+    return colcon_build(tmp_path_factory.mktemp("colcon"))

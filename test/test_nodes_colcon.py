@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -17,40 +15,17 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from colcon_support import installed_env
 from ros_helpers import spin_until
 from vehicle_passenger import interfaces
 from vehicle_passenger.nodes.common import SAMPLE_QOS, seconds_to_stamp
 
 pytestmark = pytest.mark.timeout(240)
 
-ROOT = Path(__file__).resolve().parents[1]
-PACKAGE_FILES = ("setup.py", "setup.cfg", "package.xml", "resource", "config", "vehicle_passenger")
 
-
-def _colcon() -> str:
-    candidate = Path(sys.executable).with_name("colcon")
-    assert candidate.is_file(), "colcon is not installed in this environment (requirements.txt)"
-    return str(candidate)
-
-
-@pytest.fixture(scope="module")
-def install(tmp_path_factory) -> Path:
-    base = tmp_path_factory.mktemp("colcon")
-    src = base / "src" / "vehicle_passenger"
-    src.mkdir(parents=True)
-    for name in PACKAGE_FILES:
-        path = ROOT / name
-        if path.is_dir():
-            shutil.copytree(path, src / name,
-                            ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        else:
-            shutil.copy2(path, src / name)
-    result = subprocess.run(
-        [_colcon(), "--log-base", str(base / "log"), "build", "--base-paths", str(base / "src"),
-         "--build-base", str(base / "build"), "--install-base", str(base / "install")],
-        cwd=base, capture_output=True, text=True, timeout=180)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    return base / "install" / "vehicle_passenger"
+@pytest.fixture
+def install(colcon_install) -> Path:
+    return colcon_install  # built once per session (conftest.py)
 
 
 def test_install_layout(install):
@@ -66,12 +41,7 @@ def test_install_layout(install):
 
 
 def _env(install: Path, ros_context) -> dict:
-    site = next((install / "lib").glob("python3*/site-packages"))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
-               PYTHONPATH=str(site),  # the installed copy, not the source tree
-               AMENT_PREFIX_PATH=os.pathsep.join([str(install), sys.prefix]),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return env
+    return installed_env(install, ros_context.get_domain_id())
 
 
 def test_installed_pipeline_runs_to_its_duration(install, ros_context):
@@ -87,12 +57,7 @@ def test_installed_pipeline_runs_to_its_duration(install, ros_context):
 def test_installed_passenger_node_runs(install, ros_context):
     """The installed passenger_node, started with the packaged parameters file, answers chassis
     samples with passenger states and exits cleanly on SIGINT."""
-    site = next((install / "lib").glob("python3*/site-packages"))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
-               PYTHONPATH=str(site),  # the installed copy, not the source tree
-               AMENT_PREFIX_PATH=os.pathsep.join([str(install), sys.prefix]),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env = _env(install, ros_context)
     exe = install / "lib" / "vehicle_passenger" / "passenger_node"
     params = install / "share" / "vehicle_passenger" / "config" / "paper.yaml"
     proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(params)],
