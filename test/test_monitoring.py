@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import pytest
 
@@ -139,3 +140,27 @@ def test_monitor_settling_and_missing_impacts():
     assert level == WARN and "no front-wall impact" in message
     none = OrbitMonitor(2 * math.pi, 1, None, None, 0.0)
     assert none.verdict()[0] == OK
+
+
+def test_orbit_monitor_memory_does_not_grow_with_the_run():
+    """The monitor keeps only the front-wall impacts of its window (it used to keep up to 4096,
+    i.e. grow for 4096 orbit periods); the verdicts are those of a monitor that keeps all."""
+    params = make_parameters(amplitude=0.4)
+    orbit = stable_orbit(find_period1_orbits(params))
+    impacts = simulate(params, 0.0, 0.0, 0.0, 600.0).impacts  # ~600 front-wall impacts
+    monitor = _monitor(orbit, params.omega, settle_time=30.0, window=4)
+    keep_all = _monitor(orbit, params.omega, settle_time=30.0, window=4,
+                        recent=deque(maxlen=None))
+    keep_all._forget = lambda: None  # the reference forgets nothing
+    longest = 0
+    for k, impact in enumerate(impacts):
+        for m in (monitor, keep_all):
+            m.add(impact.time, impact.wall, impact.velocity_after)
+        longest = max(longest, len(monitor.recent))
+        if k % 50 == 0:
+            assert monitor.verdict() == keep_all.verdict()
+    assert len(keep_all.recent) > 500
+    # window × N × T = 4 s: at most 4 + 1 front-wall impacts of the period-1 orbit
+    assert longest <= monitor.window * monitor.periods + 1
+    assert monitor.verdict() == keep_all.verdict()
+    assert monitor.verdict()[0] == OK

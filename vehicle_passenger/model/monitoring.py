@@ -230,6 +230,10 @@ def impact_phase(time: float, omega: float) -> float:
     return (omega * time) % (2.0 * math.pi)
 
 
+#: Cap on the front-wall impacts an :class:`OrbitMonitor` keeps within its window.
+MAX_RECENT = 4096
+
+
 @dataclass
 class OrbitMonitor:
     """Compares observed front-wall impacts with a predicted period-1 orbit.
@@ -239,6 +243,10 @@ class OrbitMonitor:
     must each have a phase ωt mod 2π within ``phase_tolerance`` of ``predicted_phase`` and a
     velocity (the same quantity as ``predicted_velocity``) within ``velocity_tolerance``, and
     there must be one per orbit period (± 1 over the window).
+
+    Memory: only the front-wall impacts of the last ``window × N × T`` are kept (older ones are
+    dropped as simulation time advances), at most :data:`MAX_RECENT` of them (a cap for
+    chatter), so a monitor's size does not grow with the length of the run.
     """
 
     omega: float
@@ -250,7 +258,7 @@ class OrbitMonitor:
     window: int = 4
     phase_tolerance: float = 0.05
     velocity_tolerance: float = 0.05
-    recent: deque = field(default_factory=lambda: deque(maxlen=4096))
+    recent: deque = field(default_factory=lambda: deque(maxlen=MAX_RECENT))
     now: float = -math.inf
 
     @property
@@ -262,10 +270,19 @@ class OrbitMonitor:
         self.now = max(self.now, time)
         if wall == 1:
             self.recent.append((time, velocity))
+        self._forget()
 
     def advance(self, time: float) -> None:
         """Simulation time has reached ``time`` (e.g. from a rear-wall impact)."""
         self.now = max(self.now, time)
+        self._forget()
+
+    def _forget(self) -> None:
+        """Drop the impacts older than the window (the verdict never looks at them)."""
+        oldest = self.now - self.window * self.orbit_period
+        recent = self.recent
+        while recent and recent[0][0] < oldest:
+            recent.popleft()
 
     def verdict(self) -> Verdict:
         values: dict[str, Any] = {"settle_time": self.settle_time, "window_periods": self.window,
