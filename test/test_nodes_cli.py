@@ -62,6 +62,9 @@ def test_json_document_only_on_stdout(capfd):
     (["--realtime-factor", "-1"], "realtime_factor"),
     (["--set", "sample_rte=10"], "sample_rte"),
     (["--duration", "-5"], "--duration"),
+    # integer parameters given NaN/inf: int() of them raised instead of a ParameterError
+    (["--set", "orbit_window=nan"], "orbit_window"),
+    (["--set", "max_samples_ahead=inf"], "max_samples_ahead"),
 ])
 def test_bad_options_are_parameter_errors(argv, name):
     with pytest.raises(ParameterError) as info:

@@ -28,6 +28,10 @@ def test_every_spec_default_is_acceptable_and_documented():
         assert f"`{spec.name}`" in table
     assert NODE_SPECS_BY_NAME["max_samples_ahead"].check(1.5) is not None
     assert NODE_SPECS_BY_NAME["publish_clock"].check(1) is not None
+    for value in (float("nan"), float("inf"), -float("inf")):  # a reason, not an exception
+        for spec in NODE_PARAMETER_SPECS:
+            if spec.type != "bool":
+                assert "must be finite" in spec.check(value), spec.name
 
 
 def test_nodes_load_both_parameter_files(tmp_path):

@@ -35,10 +35,10 @@ class NodeParameterSpec:
             return None if isinstance(value, bool) else f"must be true or false, got {value!r}"
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             return f"must be a number, got {value!r}"
+        if not math.isfinite(value):  # before int(): int(nan) and int(inf) raise
+            return f"must be finite, got {value!r}"
         if self.type == "integer" and int(value) != value:
             return f"must be an integer, got {value!r}"
-        if not math.isfinite(value):
-            return f"must be finite, got {value!r}"
         unit = "" if self.unit in ("", "–") else f" {self.unit}"
         if self.exclusive_minimum and value <= self.minimum:
             return f"must be > {self.minimum:g}{unit}, got {value!r}"
