@@ -7,8 +7,9 @@ from collections import deque
 
 import pytest
 
-from vehicle_passenger.model.monitoring import (ERROR, OK, WARN, ImpactPeaks, OrbitMonitor,
-                                                SampleGate, impact_phase, stability_verdict,
+from vehicle_passenger.model.monitoring import (ACK_REJECTIONS, ERROR, IMPACT_REJECTIONS, OK,
+                                                WARN, AckGate, ImpactGate, ImpactPeaks,
+                                                OrbitMonitor, SampleGate, impact_phase, stability_verdict,
                                                 stable_orbit, wrap_angle)
 from vehicle_passenger.model.parameters import make_parameters
 from vehicle_passenger.model.periodic import find_period1_orbits
@@ -164,3 +165,83 @@ def test_orbit_monitor_memory_does_not_grow_with_the_run():
     assert longest <= monitor.window * monitor.periods + 1
     assert monitor.verdict() == keep_all.verdict()
     assert monitor.verdict()[0] == OK
+
+
+def test_impact_gate_rejects_and_counts():
+    gate = ImpactGate()
+    assert gate.verdict("passenger/impacts")[:2] == (OK, "passenger/impacts messages regular")
+    assert gate.check(1.0, 1, 2.0, -1.6, 5.0) is None
+    assert gate.check(1.0, 2, 2.0, -1.6, 5.0) == "repeated_stamp"
+    assert gate.check(0.5, 2, 2.0, -1.6, 5.0) == "out_of_order_stamp"
+    assert gate.check(1.5, None, 2.0, -1.6, 5.0) == "unknown_wall"
+    assert gate.check(1.5, 2, math.nan, -1.6, 5.0) == "non_finite"
+    assert gate.check(1.5, 2, 2.0, math.inf, 5.0) == "non_finite"
+    assert gate.check(1.5, 2, 2.0, -1.6, -math.inf) == "non_finite"
+    assert gate.check(math.inf, 2, 2.0, -1.6, 5.0) == "non_finite"
+    assert gate.last_time == 1.0 and gate.accepted == 1
+    assert gate.check(11.5, 2, -2.0, 1.6, 5.0) is None  # 10 s without an impact: accepted
+    assert gate.check(11.5 + 1e-9, 1, 2.0, -1.6, 5.0) is None
+    level, message, values = gate.verdict("passenger/impacts")
+    assert level == WARN and message.startswith("7 bad passenger/impacts messages ignored (4 "
+                                                "non_finite, 1 unknown_wall, 1 repeated_stamp")
+    assert values["accepted"] == 3 and values["rejected"] == 7 == gate.rejected
+    assert {k: values[k] for k in IMPACT_REJECTIONS} == {
+        "non_finite": 4, "unknown_wall": 1, "repeated_stamp": 1, "out_of_order_stamp": 1}
+
+
+def test_ack_gate_accepts_only_published_samples_in_order():
+    gate = AckGate(1000.0)
+    published = 10  # samples 0..10 published
+    assert gate.check(None, published) is None and gate.last_problem == "malformed"
+    assert gate.check(math.nan, published) is None
+    assert gate.check(0.0005, published) is None and gate.last_problem == "off_grid"
+    assert gate.check(0.011, published) is None and gate.last_problem == "unpublished_sample"
+    assert gate.check(1e9, published) is None and gate.last_problem == "unpublished_sample"
+    assert gate.check(-0.001, published) is None and gate.last_problem == "unpublished_sample"
+    assert gate.check(0.003, published) == 3
+    assert gate.check(0.003, published) is None and gate.last_problem == "repeated_stamp"
+    assert gate.check(0.002, published) is None and gate.last_problem == "out_of_order_stamp"
+    assert gate.check(0.010, published) == 10
+    assert gate.check(0.011, 11) == 11  # once published
+    assert gate.last_index == 11 and gate.accepted == 3
+    level, message, values = gate.verdict("passenger/state")
+    assert level == WARN and message.startswith("8 bad passenger/state acknowledgements ignored")
+    assert {k: values[k] for k in ACK_REJECTIONS} == {
+        "malformed": 2, "off_grid": 1, "unpublished_sample": 3, "repeated_stamp": 1,
+        "out_of_order_stamp": 1}
+
+
+def test_ack_gate_takes_nanosecond_stamps_at_any_rate():
+    """Stamps are k / rate rounded to the nanosecond: on the grid at every allowed rate (up to
+    10^6 Hz), for large k too."""
+    for rate in (1.0, 1000.0, 3.0e5, 1.0e6):
+        gate = AckGate(rate)
+        for k in (0, 1, 7, 12345, 10**9):
+            ns = round(k / rate * 1e9)
+            t = ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+            assert gate.check(t, 10**9) == k, (rate, k)
+        assert gate.rejected == 0
+
+
+def test_monitor_flags_missing_front_wall_impacts():
+    """One impact per orbit period, ± 1 over the window: after 10 s without impacts (a gap in
+    the stream) the window holds one where the orbit has four — WARN; four periods later the
+    window is full again — OK.  (Only an empty window used to be flagged.)"""
+    params = make_parameters(amplitude=0.4)
+    orbit = stable_orbit(find_period1_orbits(params))
+    monitor = _monitor(orbit, params.omega, settle_time=30.0, window=4)
+    impacts = simulate(params, 0.0, 0.0, 0.0, 80.0).impacts
+    for impact in impacts:
+        if impact.time <= 50.0:
+            monitor.add(impact.time, impact.wall, impact.velocity_after)
+    assert monitor.verdict()[0] == OK
+    after = [i for i in impacts if i.time > 60.0]
+    first_front = next(k for k, i in enumerate(after) if i.wall == 1)
+    for impact in after[:first_front + 1]:
+        monitor.add(impact.time, impact.wall, impact.velocity_after)
+    level, message, values = monitor.verdict()
+    assert level == WARN and "1 front-wall impacts where the orbit has 4" in message, message
+    for impact in after[first_front + 1:]:
+        if impact.time <= 70.0:
+            monitor.add(impact.time, impact.wall, impact.velocity_after)
+    assert monitor.verdict()[0] == OK, monitor.verdict()

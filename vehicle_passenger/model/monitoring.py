@@ -100,6 +100,128 @@ class SampleGate:
         return (OK, f"{topic} samples regular", values)
 
 
+def _rejections_verdict(topic: str, what: str, accepted: int, counts: Counter,
+                        kinds: Sequence[str], kept: str) -> Verdict:
+    """WARN naming the counts by kind once anything was rejected, else OK."""
+    rejected = sum(counts[k] for k in kinds)
+    values: dict[str, Any] = {"accepted": accepted, "rejected": rejected}
+    values.update({k: counts[k] for k in kinds})
+    if rejected:
+        listed = ", ".join(f"{counts[k]} {k}" for k in kinds if counts[k])
+        return WARN, f"{rejected} bad {topic} {what} ignored ({listed}); {kept}", values
+    return OK, f"{topic} {what} regular", values
+
+
+#: Reasons an observed impact message is rejected (statistics and tracking are not touched).
+IMPACT_REJECTIONS = ("non_finite", "unknown_wall", "repeated_stamp", "out_of_order_stamp")
+
+
+@dataclass
+class ImpactGate:
+    """Checks the stream of observed impacts ``(t, wall, Θ̇ before, Θ̇ after, energy)``.
+
+    An impact is rejected (and counted) when a value is NaN/inf, its wall is not known
+    (``wall`` is None: the frame named neither wall), or its time is not later than the last
+    accepted impact's — impact times are strictly increasing, so a repeated or earlier stamp
+    is a duplicate or a stale message.  Long intervals are not irregular (the passenger may
+    rest on a wall): they are not counted here; the orbit tracking judges them.
+    """
+
+    counts: Counter = field(default_factory=Counter)
+    last_time: float | None = None
+    accepted: int = 0
+    last_problem: str | None = None
+
+    def check(self, t: float, wall: int | None, velocity_before: float,
+              velocity_after: float, energy: float) -> str | None:
+        """``None`` if the impact is accepted, else the rejection (counted)."""
+        problem = None
+        if not all(math.isfinite(v) for v in (t, velocity_before, velocity_after, energy)):
+            problem = "non_finite"
+        elif wall is None:
+            problem = "unknown_wall"
+        elif self.last_time is not None and t == self.last_time:
+            problem = "repeated_stamp"
+        elif self.last_time is not None and t < self.last_time:
+            problem = "out_of_order_stamp"
+        if problem is not None:
+            self.counts[problem] += 1
+            self.last_problem = problem
+            return problem
+        self.last_time = t
+        self.accepted += 1
+        return None
+
+    @property
+    def rejected(self) -> int:
+        return sum(self.counts[r] for r in IMPACT_REJECTIONS)
+
+    def verdict(self, topic: str) -> Verdict:
+        return _rejections_verdict(topic, "messages", self.accepted, self.counts,
+                                   IMPACT_REJECTIONS, "the impact statistics and the orbit "
+                                   "tracking use the good ones only")
+
+
+#: Reasons an acknowledgement (a ``passenger/state`` stamp seen by the terrain) is ignored.
+ACK_REJECTIONS = ("malformed", "off_grid", "unpublished_sample", "repeated_stamp",
+                  "out_of_order_stamp")
+
+
+@dataclass
+class AckGate:
+    """Checks the acknowledgements that pace the terrain: stamps of ``passenger/state``, each
+    naming the road sample ``k`` (stamped ``k / rate``) that the passenger has processed.
+
+    Ignored (and counted): a message without a readable stamp (``t`` None: ``malformed``), a
+    stamp more than ``tolerance`` sample intervals from ``k / rate`` (``off_grid``), a sample
+    that was never published — negative, or beyond the last one published
+    (``unpublished_sample``; accepting it would open the back-pressure window over samples
+    nobody has processed), and a stamp not later than the last accepted one (``repeated_stamp``,
+    ``out_of_order_stamp``).  The values of the message do not matter here: it acknowledges a
+    sample, the passenger and the recorder judge its contents.
+    """
+
+    rate: float
+    tolerance: float = 0.01
+    counts: Counter = field(default_factory=Counter)
+    last_index: int | None = None
+    accepted: int = 0
+    last_problem: str | None = None
+
+    def check(self, t: float | None, last_published: int) -> int | None:
+        """The acknowledged sample index, or ``None`` if the message is ignored (counted)."""
+        problem = None
+        k = None
+        if t is None or not math.isfinite(t):
+            problem = "malformed"
+        else:
+            x = t * self.rate
+            k = round(x)
+            if abs(x - k) > self.tolerance:
+                problem = "off_grid"
+            elif k < 0 or k > last_published:
+                problem = "unpublished_sample"
+            elif self.last_index is not None and k == self.last_index:
+                problem = "repeated_stamp"
+            elif self.last_index is not None and k < self.last_index:
+                problem = "out_of_order_stamp"
+        if problem is not None:
+            self.counts[problem] += 1
+            self.last_problem = problem
+            return None
+        self.last_index = k
+        self.accepted += 1
+        return k
+
+    @property
+    def rejected(self) -> int:
+        return sum(self.counts[r] for r in ACK_REJECTIONS)
+
+    def verdict(self, topic: str) -> Verdict:
+        return _rejections_verdict(topic, "acknowledgements", self.accepted, self.counts,
+                                   ACK_REJECTIONS, "the pacing follows the good ones only")
+
+
 # -- impact limits ----------------------------------------------------------------------------
 
 def impact_limit_verdict(impacts: Iterable[Any], velocity_limit: float, energy_limit: float
@@ -318,7 +440,7 @@ class OrbitMonitor:
         if velocity_error > self.velocity_tolerance:
             problems.append(f"front-wall impact velocity off by {velocity_error:.3g} rad/s "
                             f"(tolerance {self.velocity_tolerance:g})")
-        if len(window) > expected + 1.0:
+        if abs(len(window) - expected) > 1.0:  # impacts missing (e.g. a gap) or extra ones
             problems.append(f"{len(window)} front-wall impacts where the orbit has "
                             f"{expected:.3g}")
         if problems:

@@ -43,10 +43,13 @@ def stamp_to_seconds(stamp) -> float:
 
 def serialized_stamp(data: bytes) -> float | None:
     """``header.stamp`` (s) of a serialised (CDR) message that starts with a std_msgs/Header,
-    without deserialising it; ``None`` if the encapsulation is not plain CDR."""
+    without deserialising it; ``None`` if it is too short, the encapsulation is not plain CDR
+    or the stamp is not a valid time (nanosec >= 10^9)."""
     if len(data) < 12 or data[0] != 0 or data[1] not in (0, 1):
         return None
     sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
+    if nanosec >= 1_000_000_000:
+        return None
     return sec + nanosec * 1e-9
 
 

@@ -9,7 +9,9 @@ and online checks of the observed impacts.
 * ``/diagnostics`` checks: ``stability`` (ERROR: no stable period-1 orbit; WARN: the stable orbit
   is within ``bifurcation_margin`` of a bifurcation, naming which), ``orbit tracking`` (WARN:
   observed front-wall impacts do not follow the predicted orbit after ``settle_time``),
-  ``impact limits`` (ERROR: an impact above ``velocity_limit`` or ``energy_limit``).
+  ``impact limits`` (ERROR: an impact above ``velocity_limit`` or ``energy_limit``), ``input``
+  (WARN: bad ``passenger/impacts`` messages — NaN/inf, an unknown wall frame, a repeated or
+  earlier stamp — were ignored, counted by kind; :class:`ImpactGate`).
 """
 
 from __future__ import annotations
@@ -24,8 +26,8 @@ from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from vehicle_passenger import interfaces
-from vehicle_passenger.model.monitoring import (OK, ImpactPeaks, OrbitMonitor, stability_verdict,
-                                                stable_orbit)
+from vehicle_passenger.model.monitoring import (OK, ImpactGate, ImpactPeaks, OrbitMonitor,
+                                                stability_verdict, stable_orbit)
 from vehicle_passenger.model.parameters import PARAMETER_NAMES
 from vehicle_passenger.model.periodic import (find_period1_orbits, merge_orbits,
                                               solve_period1)
@@ -58,6 +60,8 @@ class StabilityNode(ModelNode):
         self.last_compute = ("none", 0.0)
         self._dirty = True
         self.peaks = ImpactPeaks()
+        #: checks the passenger/impacts messages (bad ones touch neither peaks nor monitor)
+        self.impact_gate = ImpactGate()
         self.monitor = self._new_monitor(0.0)
         self._orbits = self.create_publisher(Float64MultiArray, "stability/orbits", LATCHED_QOS)
         self.create_subscription(Vector3Stamped, "passenger/impacts", self._on_impact, IMPACT_QOS)
@@ -68,6 +72,7 @@ class StabilityNode(ModelNode):
         self.diagnostics.add("orbit tracking", self.monitor_verdict)
         self.diagnostics.add("impact limits", lambda: self.peaks.verdict(
             self.settings["velocity_limit"], self.settings["energy_limit"]))
+        self.diagnostics.add("input", lambda: self.impact_gate.verdict("passenger/impacts"))
 
     # -- orbits -------------------------------------------------------------------------------
     def _stability_verdict(self):
@@ -135,14 +140,16 @@ class StabilityNode(ModelNode):
     def _on_impact(self, msg: Vector3Stamped) -> None:
         wall = _WALLS.get(msg.header.frame_id)
         v = msg.vector
-        impact = Impact(stamp_to_seconds(msg.header.stamp), wall or 0, v.x, v.y, v.z)
-        if wall is None or not all(map(_finite, (v.x, v.y, v.z))):
-            self.get_logger().warning(f"ignoring a malformed impact message ({impact})")
-            return
-        self.peaks.add(impact)
-        self.monitor.add(impact.time, wall, impact.velocity_after)
-        self.diagnostics.refresh("impact limits")
-        self.diagnostics.refresh("orbit tracking")
+        t = stamp_to_seconds(msg.header.stamp)
+        if self.impact_gate.check(t, wall, v.x, v.y, v.z) is None:
+            impact = Impact(t, wall, v.x, v.y, v.z)
+            self.peaks.add(impact)
+            self.monitor.add(impact.time, wall, impact.velocity_after)
+            self.diagnostics.refresh("impact limits")
+            self.diagnostics.refresh("orbit tracking")
+        if self.impact_gate.last_problem is not None:
+            self.impact_gate.last_problem = None
+            self.diagnostics.refresh("input")
 
     # -- parameters ---------------------------------------------------------------------------
     def on_parameters_changed(self, model_changed, settings_changed) -> None:
@@ -152,10 +159,6 @@ class StabilityNode(ModelNode):
             self.monitor = self._new_monitor(self.monitor.now)
         self.diagnostics.refresh("stability")
         self.diagnostics.refresh("impact limits")
-
-
-def _finite(x: float) -> bool:
-    return x == x and abs(x) != float("inf")
 
 
 def main(args=None):

@@ -5,7 +5,9 @@ and carries ``y1, y2, ẏ1, ẏ2`` of Eq. (3) at ``t``.  Pacing: ``realtime_fact
 seconds per wall second, or 0 for as fast as the graph consumes.  Back-pressure: while
 ``passenger/state`` has a publisher, the node never runs more than ``max_samples_ahead`` samples
 beyond the last ``passenger/state`` stamp it has seen, so no sample is ever dropped by the
-keep-last(1000) queues.  Samples are published in batches per timer tick.
+keep-last(1000) queues.  A stamp that acknowledges no published sample (unreadable, off the
+k / sample_rate grid, negative or ahead of the last sample published, repeated or going
+backwards) is ignored and counted on the ``input`` check (:class:`AckGate`).  Samples are published in batches per timer tick.
 
 ``amplitude``, ``wavelength``, ``speed`` (and ``half_wheelbase``) may change while running; the
 change applies from the next sample on, in the paper's convention ``y1 = A sin ωt`` with the
@@ -25,7 +27,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from vehicle_passenger import interfaces
-from vehicle_passenger.model.monitoring import OK, WARN
+from vehicle_passenger.model.monitoring import OK, WARN, AckGate
 from vehicle_passenger.model.terrain import Terrain
 from vehicle_passenger.nodes.common import (CLOCK_QOS, SAMPLE_QOS, ModelNode, seconds_to_stamp,
                                             serialized_stamp)
@@ -46,7 +48,9 @@ class TerrainNode(ModelNode):
         self.terrain = Terrain.from_parameters(self.params)
         self.rate = float(self.settings["sample_rate"])
         self.next_index = 0
-        self.acked_index = -1  # index of the last passenger/state stamp seen
+        self.acked_index = -1  # the back-pressure base: the last sample acknowledged
+        #: checks the passenger/state stamps (bad ones are counted and do not move the window)
+        self.ack_gate = AckGate(self.rate)
         self.running = False
         self._anchor = (0.0, 0)  # (wall time, sample index) of the pacing origin
         self._road = self.create_publisher(JointState, "terrain/road", SAMPLE_QOS)
@@ -62,6 +66,7 @@ class TerrainNode(ModelNode):
             self.create_timer(TICK, self._on_timer)
         self._lag = 0.0
         self.diagnostics.add("pacing", self._pacing_verdict)
+        self.diagnostics.add("input", lambda: self.ack_gate.verdict("passenger/state"))
         if autostart:
             self.start()
 
@@ -168,10 +173,13 @@ class TerrainNode(ModelNode):
             self.acked_index = self.next_index - 1
 
     def _on_ack(self, data: bytes) -> None:
-        t = serialized_stamp(data)
-        if t is None:
+        k = self.ack_gate.check(serialized_stamp(data), self.next_index - 1)
+        if self.ack_gate.last_problem is not None:
+            self.ack_gate.last_problem = None
+            self.diagnostics.refresh("input")
+        if k is None:
             return
-        self.acked_index = max(self.acked_index, round(t * self.rate))
+        self.acked_index = max(self.acked_index, k)
         window = self.settings["max_samples_ahead"]
         # Refill when half the window is consumed (batches instead of one sample per ack).
         if self.next_index - self.acked_index <= window // 2 or self.settings["realtime_factor"]:
