@@ -1,11 +1,14 @@
 """Garbage input at scale: a 10 s stamp gap, a burst of 10^5 messages mixing good samples 1 µs
 apart with every kind of bad one (repeated and backwards stamps, NaN/±inf, empty and
-wrong-length arrays, wrong joint names), fed to the vehicle_node and the passenger_node.
+wrong-length arrays, wrong joint names), fed to the vehicle_node and the passenger_node; the
+same for the stability_node's passenger/impacts (and bad parameters) and for the terrain_node's
+back-pressure acknowledgements (passenger/state stamps).
 
 Each node must survive, count every bad message by kind on the ``input`` check of
 /diagnostics, publish nothing for a bad message, and its outputs (the last one after the
-garbage included) must equal those of a reference StreamingVehicle / StreamingPassenger fed the
-good samples only.  The burst is published in batches (the node's count of messages seen is
+garbage included) must equal those of a reference fed the good input only (StreamingVehicle /
+StreamingPassenger; ImpactPeaks and OrbitMonitor; the terrain's pacing window over the good
+acknowledgements).  The burst is published in batches (the node's count of messages seen is
 the flow control) so that no keep-last(1000) queue overflows: the total stays 10^5.
 """
 
@@ -18,6 +21,7 @@ import pytest
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
+from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import JointState
 
 from ros_helpers import Probe, spin_until
@@ -63,34 +67,41 @@ def _bad_messages(t_good: float, names, good_values) -> list[tuple[str, bytes]]:
 
 
 class Feeder(Node):
-    """Publishes serialised samples on ``out_topic`` and keeps the node's raw outputs."""
+    """Publishes serialised messages on ``out_topic`` and keeps the node's raw outputs from
+    ``in_topic``."""
 
-    def __init__(self, out_topic, in_topic, **kwargs):
+    def __init__(self, out_topic, in_topic, out_type=JointState, in_type=JointState,
+                 out_qos=SAMPLE_QOS, in_qos=SAMPLE_QOS, **kwargs):
         super().__init__("feeder", **kwargs)
-        self.pub = self.create_publisher(JointState, out_topic, SAMPLE_QOS)
+        self.in_type = in_type
+        self.pub = self.create_publisher(out_type, out_topic, out_qos)
         self.received: list[bytes] = []
-        self.create_subscription(JointState, in_topic, self.received.append, SAMPLE_QOS,
-                                 raw=True)
+        self.create_subscription(in_type, in_topic, self.received.append, in_qos, raw=True)
 
-    def outputs(self) -> list[JointState]:
-        return [deserialize_message(b, JointState) for b in self.received]
+    def outputs(self) -> list:
+        return [deserialize_message(b, self.in_type) for b in self.received]
 
 
 class Harness:
-    def __init__(self, context, node, out_topic, in_topic):
+    """The node under test, a feeder and a /diagnostics probe on one executor.  ``gate`` is
+    the node's input gate (its ``accepted + rejected`` is the flow control of :meth:`feed`),
+    ``output`` the node's publisher the feeder listens to (default ``node._state``)."""
+
+    def __init__(self, context, node, out_topic, in_topic, gate=None, output=None, **feeder):
         self.node = node
-        self.feeder = Feeder(out_topic, in_topic, context=context)
+        self.gate = gate if gate is not None else node.gate
+        output = output if output is not None else node._state
+        self.feeder = Feeder(out_topic, in_topic, context=context, **feeder)
         self.probe = Probe(context=context)
         self.ex = EventsExecutor(context=context)
         for n in (node, self.feeder, self.probe):
             self.ex.add_node(n)
         self.sent = 0
         assert spin_until(self.ex, lambda: self.feeder.pub.get_subscription_count() > 0
-                          and self.node._state.get_subscription_count() > 0, 10.0)
+                          and output.get_subscription_count() > 0, 10.0)
 
     def seen(self) -> int:
-        gate = self.node.gate
-        return gate.accepted + gate.rejected
+        return self.gate.accepted + self.gate.rejected
 
     def feed(self, messages: list[bytes], timeout: float = 60.0) -> None:
         """Publish in batches; each batch is taken by the node before the next goes out."""
@@ -329,5 +340,249 @@ def test_a_flood_of_bad_samples_does_not_flood_diagnostics(ros_context):
         assert spin_until(h.ex, lambda: h.probe.statuses[status][2]["non_finite"] == "20000",
                           5.0)
         assert h.probe.statuses[status][1].startswith("20000 bad terrain/road samples ignored")
+    finally:
+        h.close()
+
+
+# -- stability_node: passenger/impacts and its parameters ---------------------------------------
+
+def _impact_msg(t, frame, before, after, energy) -> bytes:
+    msg = Vector3Stamped()
+    msg.header.stamp = seconds_to_stamp(t)
+    msg.header.frame_id = frame
+    msg.vector.x, msg.vector.y, msg.vector.z = before, after, energy
+    return serialize_message(msg)
+
+
+def _bad_impacts(good) -> list[tuple[str, bytes]]:
+    """Nine bad impact messages after the good impact ``good`` (an Impact, as read back)."""
+    t, frame = good.time, interfaces.WALL_FRAMES[good.wall]
+    b, a, e = good.velocity_before, good.velocity_after, good.energy
+    other = interfaces.WALL_FRAMES[3 - good.wall]
+    later = t + 1e-3
+    return [
+        ("repeated_stamp", _impact_msg(t, other, -b, -a, e)),
+        ("out_of_order_stamp", _impact_msg(t - 0.1, frame, b, a, e)),
+        ("out_of_order_stamp", _impact_msg(t - 1e-9, frame, 50.0, -40.0, 1e5)),
+        ("out_of_order_stamp", _impact_msg(-1.0, frame, b, a, e)),
+        ("non_finite", _impact_msg(later, frame, math.nan, a, e)),
+        ("non_finite", _impact_msg(later, frame, b, math.inf, e)),
+        ("non_finite", _impact_msg(later, frame, b, a, -math.inf)),
+        ("unknown_wall", _impact_msg(later, "", b, a, e)),
+        ("unknown_wall", _impact_msg(later, "roof", b, a, e)),
+    ]
+
+
+def test_stability_node_survives_a_gap_garbage_impacts_and_bad_parameters(ros_context):
+    """passenger/impacts: a 10 s gap, then 10^4 good impacts each followed by nine bad ones
+    (repeated and earlier stamps — one of them a huge impact —, NaN/±inf, unknown walls), then
+    good ones: the bad ones are counted by kind on ``input`` and the impact statistics and the
+    orbit tracking equal those of a reference fed the good impacts only; the predicted orbits
+    are not touched.  Bad parameters are refused with a reason and change nothing; a good one
+    recomputes the orbits."""
+    from std_msgs.msg import Float64MultiArray
+
+    from vehicle_passenger.model.monitoring import (IMPACT_REJECTIONS, OK, ImpactPeaks,
+                                                    OrbitMonitor, stable_orbit)
+    from vehicle_passenger.model.periodic import find_period1_orbits
+    from vehicle_passenger.model.simulate import Impact, simulate
+    from vehicle_passenger.nodes.common import IMPACT_QOS, LATCHED_QOS
+    from vehicle_passenger.nodes.parameters import NODE_SPECS_BY_NAME
+    from vehicle_passenger.nodes.stability_node import StabilityNode
+
+    params = make_parameters()
+    simulated = simulate(params, 0.0, 0.0, 0.0, 5100.0).impacts
+    # As the node reads them back (nanosecond stamps).
+    simulated = [Impact(_wire(i.time), i.wall, i.velocity_before, i.velocity_after, i.energy)
+                 for i in simulated]
+    before_gap = [i for i in simulated if i.time <= 20.0]
+    after_gap = [i for i in simulated if i.time > 30.0]  # nothing in (20, 30]: a 10 s gap
+    first_front = next(k for k, i in enumerate(after_gap) if i.wall == 1)
+    resume, rest = after_gap[:first_front + 1], after_gap[first_front + 1:]
+    burst, recovery = rest[:BURST // 10], rest[BURST // 10:BURST // 10 + 10]
+    assert len(recovery) == 10
+
+    node = StabilityNode(context=ros_context, use_timers=False)
+    h = Harness(ros_context, node, "passenger/impacts", "stability/orbits",
+                gate=node.impact_gate, output=node._orbits, out_type=Vector3Stamped,
+                in_type=Float64MultiArray, out_qos=IMPACT_QOS, in_qos=LATCHED_QOS)
+    try:
+        h.wait_outputs(1)  # the orbits of the cold start
+        assert node.computed == 1
+        orbits = h.feeder.outputs()[0]
+        s = {n: NODE_SPECS_BY_NAME[n].default for n in (
+            "settle_time", "orbit_window", "phase_tolerance", "velocity_tolerance",
+            "velocity_limit", "energy_limit")}
+        orbit = stable_orbit(find_period1_orbits(params))
+        reference = OrbitMonitor(
+            omega=params.omega, periods=orbit.periods, predicted_phase=orbit.phase_i,
+            predicted_velocity=orbit.velocity_i, t_start=0.0, settle_time=s["settle_time"],
+            window=s["orbit_window"], phase_tolerance=s["phase_tolerance"],
+            velocity_tolerance=s["velocity_tolerance"], now=0.0)
+        peaks = ImpactPeaks()
+
+        def good(impact):
+            peaks.add(impact)
+            reference.add(impact.time, impact.wall, impact.velocity_after)
+            return _impact_msg(impact.time, interfaces.WALL_FRAMES[impact.wall],
+                               impact.velocity_before, impact.velocity_after, impact.energy)
+
+        def tracking():
+            return h.probe.statuses["stability_node: orbit tracking"][:2]
+
+        h.feed([good(i) for i in before_gap])
+        h.status("stability_node: input", len(before_gap))
+        assert tracking() == reference.verdict()[:2]
+        assert reference.verdict()[0] == OK
+        # (a) the first front-wall impact after the 10 s gap: one where the orbit has four
+        h.feed([good(i) for i in resume])
+        fed = len(before_gap) + len(resume)
+        h.status("stability_node: input", fed)
+        assert tracking() == reference.verdict()[:2]
+        level, message = tracking()
+        assert level == WARN and "1 front-wall impacts where the orbit has 4" in message
+        # (b), (c) the burst
+        messages, expected = [], {}
+        for impact in burst:
+            messages.append(good(impact))
+            for kind, bad in _bad_impacts(impact):
+                messages.append(bad)
+                expected[kind] = expected.get(kind, 0) + 1
+        assert len(messages) == BURST
+        h.feed(messages)
+        # recovery
+        h.feed([good(i) for i in recovery])
+        fed += len(burst) + len(recovery)
+
+        level, message, values = h.status("stability_node: input", fed)
+        assert level == WARN
+        assert message.startswith(f"{BURST * 9 // 10} bad passenger/impacts messages ignored")
+        for kind in IMPACT_REJECTIONS:
+            assert values[kind] == str(expected[kind]) and node.impact_gate.counts[kind] == \
+                expected[kind], kind
+        # the statistics and the tracking are the reference's, nothing else was touched
+        assert node.monitor.verdict() == reference.verdict()
+        assert tracking() == reference.verdict()[:2] and reference.verdict()[0] == OK
+        assert (node.peaks.count, node.peaks.fastest, node.peaks.most_energetic) == (
+            peaks.count, peaks.fastest, peaks.most_energetic) and peaks.count == fed
+        limits = peaks.verdict(s["velocity_limit"], s["energy_limit"])
+        assert h.probe.statuses["stability_node: impact limits"][:2] == limits[:2]
+        assert limits[0] == OK  # the huge impact (50 rad/s, 1e5 J) had an earlier stamp
+        assert node.computed == 1 and len(h.feeder.received) == 1
+
+        # bad parameters: refused with the model's reason, nothing changes
+        for name, value in (("amplitude", math.nan), ("amplitude", math.inf),
+                            ("amplitude", -0.1), ("settle_time", math.nan),
+                            ("velocity_limit", -math.inf), ("orbit_window", 0)):
+            result = h.probe.set_remote(h.ex, "stability_node", name, value)
+            assert not result.successful and name in result.reason, (name, result.reason)
+        spin_until(h.ex, lambda: False, 0.2)
+        assert node.params == params and node.computed == 1 and len(h.feeder.received) == 1
+        assert node.monitor.verdict() == reference.verdict()
+        # a good one recomputes the orbits (warm start) and publishes them
+        assert h.probe.set_remote(h.ex, "stability_node", "amplitude", 0.41).successful
+        h.wait_outputs(2)
+        assert node.computed == 2 and node.params.amplitude == 0.41
+        assert list(h.feeder.outputs()[1].data) != list(orbits.data)
+    finally:
+        h.close()
+
+
+# -- terrain_node: the back-pressure acknowledgements (passenger/state stamps) -------------------
+
+def _ack(t: float, names=interfaces.PASSENGER_JOINTS, values=(0.0, 0.0)) -> bytes:
+    return _msg(t, names, values, values)
+
+
+def _bad_acks(k: int, rate: float) -> list[tuple[str, bytes]]:
+    """Nine bad acknowledgements after the good one of sample ``k``."""
+    import struct
+
+    from builtin_interfaces.msg import Time
+
+    bad_nanosec = bytearray(_ack(k / rate))
+    struct.pack_into("<I", bad_nanosec, 8, 1_500_000_000)  # header.stamp.nanosec >= 10^9
+    far = JointState(name=list(interfaces.PASSENGER_JOINTS), position=[0.0, 0.0],
+                     velocity=[0.0, 0.0])
+    far.header.stamp = Time(sec=2**31 - 1, nanosec=0)
+    return [
+        ("malformed", b"\x00\x01\x00\x00"),  # a CDR encapsulation header and nothing else
+        ("malformed", bytes(bad_nanosec)),
+        ("off_grid", _ack((k + 0.5) / rate)),
+        ("unpublished_sample", _ack((k + 10**6) / rate)),
+        ("unpublished_sample", _ack(-1.0 / rate)),
+        ("unpublished_sample", serialize_message(far)),
+        ("repeated_stamp", _ack(k / rate)),
+        ("out_of_order_stamp", _ack((k - 1) / rate)),
+        ("out_of_order_stamp", _ack((k - 2) / rate)),
+    ]
+
+
+def test_terrain_node_paces_correctly_through_garbage_acknowledgements(ros_context):
+    """The terrain never runs more than max_samples_ahead beyond the last *good*
+    acknowledgement: it holds while none come, follows a 10 s jump of the acknowledged stamps,
+    ignores 9 × 10^4 bad ones (unreadable, off the grid, of samples never published — one at
+    2^31 s used to open the window for ever —, repeated, backwards) counting them on ``input``,
+    and every road sample arrives once, in order, stamped k / sample_rate."""
+    from vehicle_passenger.model.monitoring import ACK_REJECTIONS
+    from vehicle_passenger.nodes.pipeline import parameter_overrides
+    from vehicle_passenger.nodes.terrain_node import TerrainNode
+
+    rate, window = 50.0, 500  # 500 samples at 50 Hz: a 10 s jump fits in the window
+    node = TerrainNode(context=ros_context, use_timers=False, autostart=False,
+                       parameter_overrides=parameter_overrides(
+                           {"sample_rate": rate, "max_samples_ahead": window,
+                            "realtime_factor": 0.0, "duration": 400.0}))
+    h = Harness(ros_context, node, "passenger/state", "terrain/road", gate=node.ack_gate,
+                output=node._road)
+    try:
+        assert spin_until(h.ex, lambda: node._ack.get_publisher_count() > 0, 10.0)
+        node.start()
+        good = -1  # the last good acknowledgement sent
+
+        def paced() -> None:
+            """Quiescent: exactly max_samples_ahead beyond the last good acknowledgement,
+            every sample received once, in order."""
+            n = good + window + 1
+            h.wait_outputs(n)
+            spin_until(h.ex, lambda: False, 0.3)  # nothing more comes
+            assert node.acked_index == good
+            assert node.next_index == n, (node.next_index, n)
+            stamps = [stamp_to_seconds(m.header.stamp) for m in h.feeder.outputs()]
+            assert stamps == [_wire(k / rate) for k in range(n)]
+
+        paced()  # no acknowledgement yet: it holds at the window
+        h.feed([_ack(k / rate) for k in range(10)])
+        good = 9
+        paced()
+        # a 10 s jump of the acknowledged stamps (the passenger silent for 10 s of sim time)
+        h.feed([_ack((good + window) / rate)])
+        good += window
+        paced()
+        level, message, _ = h.status("terrain_node: input", 11)
+        assert (level, message) == (0, "passenger/state acknowledgements regular")
+        # the burst: 10^4 good acknowledgements, each followed by nine bad ones
+        messages, expected = [], {}
+        for k in range(good + 1, good + 1 + BURST // 10):
+            messages.append(_ack(k / rate))
+            for kind, bad in _bad_acks(k, rate):
+                messages.append(bad)
+                expected[kind] = expected.get(kind, 0) + 1
+        assert len(messages) == BURST
+        h.feed(messages)
+        good += BURST // 10
+        paced()
+        # recovery; only the stamp acknowledges: an ack's values are not the terrain's business
+        h.feed([_ack((good + 1) / rate), _ack((good + 2) / rate, ("b", "a"), (math.nan, 1.0))])
+        good += 2
+        paced()
+        level, message, values = h.status("terrain_node: input", 11 + BURST // 10 + 2)
+        assert level == WARN
+        assert message.startswith(f"{BURST * 9 // 10} bad passenger/state acknowledgements "
+                                  "ignored")
+        for kind in ACK_REJECTIONS:
+            assert values[kind] == str(expected[kind]) == str(node.ack_gate.counts[kind]), kind
+        assert h.probe.statuses["terrain_node: pacing"][:2] == (
+            0, "running as fast as the graph consumes the samples")
     finally:
         h.close()
