@@ -4,8 +4,13 @@ Runs terrain → vehicle → passenger → stability plus the recorder (as ``veh
 --record``) as fast as the graph consumes (realtime_factor 0) for ``--sim-seconds`` of
 simulation time (default 1800 s = 30 min), and prints:
 
-* the process RSS (VmRSS of /proc/self/status) at the start, every ``--rss-every`` (60) s of
-  simulation time and at the end, and its growth;
+* the process RSS (VmRSS of /proc/self/status) before the nodes, every ``--rss-every`` (60) s
+  of simulation time and at the end, with a breakdown at each point — RssAnon/RssFile/RssShmem,
+  pymalloc's arenas and allocated bytes, glibc malloc's bytes in use, the lengths of the
+  containers that grow by design (the run's impact log, the orbit monitor's window, the MCAP
+  writer's chunk indexes) — and the least-squares slopes of each in kB per simulated second
+  from ``--warmup`` (60) s on, the deep size per item of those containers and the growth of
+  the gc-tracked objects by type;
 * CPU seconds (time.process_time) per simulated second, and the wall time;
 * from the recording (vehicle_passenger.recording.load): messages per topic against the samples
   published, the recorder's sequence numbers (``missing_sequence``), gaps in the stamps, and
@@ -14,7 +19,9 @@ simulation time (default 1800 s = 30 min), and prints:
 The recording takes about 0.46 MiB per simulated second at 1 kHz (≈ 840 MiB for 30 min) in a
 temporary directory unless ``--out`` is given.
 
-Exit status 0 when nothing was lost, 1 otherwise.  Not a test (nothing here is asserted on
+``--no-record`` runs without the recorder (the loss check is then the passenger's count of
+accepted samples and the impact log's length).  Exit status 0 when nothing was lost, 1
+otherwise.  Not a test (nothing here is asserted on
 time or memory); pytest does not collect it.
 
     AMENT_PREFIX_PATH=.venv ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST \
@@ -121,9 +128,19 @@ def malloc_in_use_kib() -> float:
     return (info.uordblks + info.hblkhd) / 1024
 
 
-def deep_size(root) -> int:
-    """Bytes of ``root`` and of every object reachable from it (sys.getsizeof; types, modules
-    and functions excluded)."""
+def malloc_heap_kib() -> float:
+    """Bytes glibc malloc holds from the system (main heap and mmapped blocks; in use or
+    free), KiB; NaN if unavailable.  Growing while :func:`malloc_in_use_kib` is flat means
+    fragmentation of the heap."""
+    if _MALLINFO2 is None:
+        return math.nan
+    info = _MALLINFO2()
+    return (info.arena + info.hblkhd) / 1024
+
+
+def deep_size(root) -> tuple[int, int]:
+    """Bytes (sys.getsizeof) and number of the objects reachable from ``root``, itself
+    included (types, modules and functions excluded)."""
     skip = (type, types.ModuleType, types.FunctionType, types.BuiltinFunctionType)
     seen: set[int] = set()
     stack = [root]
@@ -135,7 +152,7 @@ def deep_size(root) -> int:
         seen.add(id(obj))
         total += sys.getsizeof(obj)
         stack.extend(gc.get_referents(obj))
-    return total
+    return total, len(seen)
 
 
 def type_counts() -> Counter:
@@ -152,6 +169,7 @@ class MemorySample:
     parts: dict  # RssAnon, RssFile, RssShmem (KiB)
     pymalloc: dict  # arenas, allocated (KiB)
     malloc: float  # KiB in use in glibc malloc
+    heap: float  # KiB glibc malloc holds from the system
     blocks: int  # Python objects/blocks allocated (sys.getallocatedblocks)
     containers: dict  # name -> length of the containers that grow by design
 
@@ -233,7 +251,8 @@ def main() -> int:
         def take(t: float) -> MemorySample:
             status = status_kib()
             sample = MemorySample(t, status.pop("VmRSS"), status, pymalloc_kib(),
-                                  malloc_in_use_kib(), sys.getallocatedblocks(),
+                                  malloc_in_use_kib(), malloc_heap_kib(),
+                                  sys.getallocatedblocks(),
                                   containers(pipeline, recorder))
             trace.append(sample)
             return sample
@@ -249,7 +268,7 @@ def main() -> int:
                       + ", ".join(f"{k[3:]} {v / 1024:.1f}" for k, v in m.parts.items())
                       + f")  pymalloc arenas {m.pymalloc.get('arenas', math.nan) / 1024:.0f} "
                       f"MiB, blocks {m.pymalloc.get('allocated', math.nan) / 1024:.2f} MiB  "
-                      f"malloc {m.malloc / 1024:6.2f} MiB  "
+                      f"malloc {m.malloc / 1024:6.2f} MiB in use of {m.heap / 1024:6.2f}  "
                       + "  ".join(f"{k} {v}" for k, v in m.containers.items())
                       + f"  wall = {time.perf_counter() - wall0:7.1f} s", flush=True)
                 next_rss[0] += args.rss_every
@@ -263,7 +282,7 @@ def main() -> int:
         cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
         take(terrain.sim_time)
         types_last = type_counts()
-        sizes = {name: (len(obj), deep_size(obj))
+        sizes = {name: (len(obj), *deep_size(obj))
                  for name, obj in container_objects(pipeline, recorder).items()}
         samples = terrain.next_index
         impacts = pipeline.passenger.impact_count
@@ -310,6 +329,7 @@ def main() -> int:
     per_s["pymalloc blocks"] = slope([(m.sim_time, m.pymalloc.get("allocated", math.nan) * 1024)
                                       for m in fit]) / 1e3
     per_s["glibc malloc in use"] = slope([(m.sim_time, m.malloc * 1024) for m in fit]) / 1e3
+    per_s["glibc malloc held"] = slope([(m.sim_time, m.heap * 1024) for m in fit]) / 1e3
     print(f"RSS start (before the nodes) {rss0 / 1024:.1f} MiB, at {trace[0].sim_time:.0f} s "
           f"{trace[0].rss / 1024:.1f} MiB, end ({trace[-1].sim_time:.0f} s) "
           f"{trace[-1].rss / 1024:.1f} MiB")
@@ -318,12 +338,20 @@ def main() -> int:
           + f", Python blocks {slope([(m.sim_time, m.blocks) for m in fit]):+.1f} blocks/s")
     print("  (RSS = RssAnon + RssFile + RssShmem; pymalloc arenas and glibc malloc are parts of "
           "RssAnon once touched)")
-    print("containers that grow by design (length at the end, deep size, kB per simulated s):")
-    for name, (length, nbytes) in sizes.items():
+    print("containers that grow by design (length at the end, deep size, growth per simulated s):")
+    blocks_rate = bytes_rate = 0.0
+    for name, (length, nbytes, count) in sizes.items():
         rate = slope([(m.sim_time, m.containers[name]) for m in fit])
-        print(f"  {name:22s} {length:8d} items  {nbytes / 1e3:9.1f} kB  "
-              f"{nbytes / max(length, 1):6.0f} B/item  {rate * nbytes / max(length, 1) / 1e3:+.3f}"
-              f" kB/s")
+        per_item, objects = nbytes / max(length, 1), count / max(length, 1)
+        bytes_rate += rate * per_item
+        blocks_rate += rate * objects
+        print(f"  {name:22s} {length:8d} items  {nbytes / 1e3:9.1f} kB  {per_item:6.0f} B/item "
+              f"({objects:4.1f} objects)  {rate * per_item / 1e3:+.3f} kB/s  "
+              f"{rate * objects:+.1f} objects/s")
+    measured = slope([(m.sim_time, m.blocks) for m in fit])
+    print(f"  together {bytes_rate / 1e3:+.3f} kB/s, {blocks_rate:+.1f} objects/s; Python blocks "
+          f"measured {measured:+.1f}/s ({measured - blocks_rate:+.1f}/s not in these "
+          "containers)")
     growth = types_last - types_first
     print(f"objects tracked by gc, growth from t = {trace[0].sim_time:.0f} s to the end "
           f"(top 8 of {sum(growth.values())}): "
