@@ -9,8 +9,8 @@ import pytest
 
 from vehicle_passenger.model.monitoring import (ACK_REJECTIONS, ERROR, IMPACT_REJECTIONS, OK,
                                                 WARN, AckGate, ImpactGate, ImpactPeaks,
-                                                OrbitMonitor, SampleGate, impact_phase, stability_verdict,
-                                                stable_orbit, wrap_angle)
+                                                OrbitMonitor, SampleGate, impact_phase,
+                                                stability_verdict, stable_orbit, wrap_angle)
 from vehicle_passenger.model.parameters import make_parameters
 from vehicle_passenger.model.periodic import find_period1_orbits
 from vehicle_passenger.model.simulate import Impact, simulate

@@ -7,7 +7,8 @@ seconds per wall second, or 0 for as fast as the graph consumes.  Back-pressure:
 beyond the last ``passenger/state`` stamp it has seen, so no sample is ever dropped by the
 keep-last(1000) queues.  A stamp that acknowledges no published sample (unreadable, off the
 k / sample_rate grid, negative or ahead of the last sample published, repeated or going
-backwards) is ignored and counted on the ``input`` check (:class:`AckGate`).  Samples are published in batches per timer tick.
+backwards) is ignored and counted on the ``input`` check (:class:`AckGate`).  Samples are
+published in batches per timer tick.
 
 ``amplitude``, ``wavelength``, ``speed`` (and ``half_wheelbase``) may change while running; the
 change applies from the next sample on, in the paper's convention ``y1 = A sin ωt`` with the
