@@ -176,13 +176,18 @@ def _decode_joint_states_slowly(raw, offsets, lengths, dtype, joints, topic, pro
     from sensor_msgs.msg import JointState
 
     rows = []
+    skipped: dict[tuple, int] = {}  # (names, positions, velocities) -> count: one line each
     for off, n in zip(offsets, lengths):
         msg = deserialize_message(bytes(raw[off:off + n]), JointState)
         if tuple(msg.name) != tuple(joints) or len(msg.position) < 2 or len(msg.velocity) < 2:
-            problems.append(f"{topic}: skipped a message with joints {list(msg.name)}")
+            key = (tuple(msg.name), len(msg.position), len(msg.velocity))
+            skipped[key] = skipped.get(key, 0) + 1
             continue
         stamp = msg.header.stamp.sec + msg.header.stamp.nanosec / 1e9
         rows.append((stamp, msg.position[0], msg.position[1], msg.velocity[0], msg.velocity[1]))
+    for (names, n_position, n_velocity), count in skipped.items():
+        problems.append(f"{topic}: skipped {count} message{'s' if count > 1 else ''} with joints "
+                        f"{list(names)}, {n_position} positions, {n_velocity} velocities")
     return np.array(rows, dtype=dtype)
 
 
