@@ -10,6 +10,7 @@ terrain_node:
     duration: 0.0                 # s of simulation time, 0 = forever
     publish_clock: false          # also publish /clock
     max_samples_ahead: 200        # back-pressure window in samples (0 = off)
+    start_subscribers: 1          # started by itself: sample 0 waits for this many terrain/road subscribers
 vehicle_node:
   ros__parameters:
     gap_factor: 1.5               # interval > gap_factor × nominal counts as a gap

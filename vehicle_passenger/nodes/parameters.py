@@ -89,6 +89,12 @@ NODE_PARAMETER_SPECS: tuple[NodeParameterSpec, ...] = (
        "back-pressure window: never publish more than this many samples beyond the last "
        "passenger/state stamp seen (applies while passenger/state has a publisher; 0 = off)",
        ("terrain_node",), 0, 900),
+    _N("start_subscribers", "integer", 1, "subscribers",
+       "a terrain_node that starts by itself (ros2 run) publishes its first sample once "
+       "terrain/road has at least this many subscribers and, with realtime_factor 0 and "
+       "max_samples_ahead > 0, once passenger/state has a publisher (so the back-pressure is "
+       "in place: samples published before discovery completes would be lost); 0 = at once",
+       ("terrain_node",), 0, 100, read_only=True),
     _N("theta0", "double", 0.0, "rad",
        "initial relative angle Θ(t0) of the passenger (between the walls; 0 = upright)",
        ("passenger_node",), read_only=True),

@@ -8,7 +8,9 @@ beyond the last ``passenger/state`` stamp it has seen, so no sample is ever drop
 keep-last(1000) queues.  A stamp that acknowledges no published sample (unreadable, off the
 k / sample_rate grid, negative or ahead of the last sample published, repeated or going
 backwards) is ignored and counted on the ``input`` check (:class:`AckGate`).  Samples are
-published in batches per timer tick.
+published in batches per timer tick.  Started by itself (``ros2 run``), the node publishes
+its first sample only once the graph is there (``start_subscribers``): a sample published before
+discovery completes reaches nobody.
 
 ``amplitude``, ``wavelength``, ``speed`` (and ``half_wheelbase``) may change while running; the
 change applies from the next sample on, in the paper's convention ``y1 = A sin ωt`` with the
@@ -53,6 +55,8 @@ class TerrainNode(ModelNode):
         #: checks the passenger/state stamps (bad ones are counted and do not move the window)
         self.ack_gate = AckGate(self.rate)
         self.running = False
+        #: started by itself (not by a Pipeline): waits for the graph, see _start_when_ready
+        self._armed = autostart
         self._anchor = (0.0, 0)  # (wall time, sample index) of the pacing origin
         self._road = self.create_publisher(JointState, "terrain/road", SAMPLE_QOS)
         self._msg = JointState(name=list(interfaces.ROAD_JOINTS))
@@ -69,13 +73,32 @@ class TerrainNode(ModelNode):
         self.diagnostics.add("pacing", self._pacing_verdict)
         self.diagnostics.add("input", lambda: self.ack_gate.verdict("passenger/state"))
         if autostart:
-            self.start()
+            self.get_logger().info(f"waiting for the graph: {self._waiting_for()}")
+            self._start_when_ready()
 
     # -- pacing -------------------------------------------------------------------------------
     def start(self) -> None:
         self.running = True
         self._anchor = (time.monotonic(), self.next_index)
         self.diagnostics.refresh("pacing")
+
+    def _waiting_for(self) -> str:
+        """What the start waits for ('' when nothing)."""
+        wanted = self.settings["start_subscribers"]
+        have = self._road.get_subscription_count()
+        missing = []
+        if have < wanted:
+            missing.append(f"terrain/road has {have} of {wanted} subscribers")
+        if (self.settings["realtime_factor"] == 0 and self.settings["max_samples_ahead"] > 0
+                and self._ack.get_publisher_count() == 0):
+            missing.append("passenger/state has no publisher yet (back-pressure)")
+        return "; ".join(missing)
+
+    def _start_when_ready(self) -> None:
+        if self._armed and not self._waiting_for():
+            self._armed = False
+            self.get_logger().info("the graph is connected: publishing")
+            self.start()
 
     def _pacing_verdict(self):
         values = {"samples": self.next_index, "sim_time": max(self.sim_time, 0.0),
@@ -84,7 +107,8 @@ class TerrainNode(ModelNode):
                   "lag_s": self._lag, "resyncs": self.resyncs}
         rtf = self.settings["realtime_factor"]
         if not self.running:
-            return OK, "waiting to start", values
+            waiting = self._waiting_for() if self._armed else ""
+            return OK, f"waiting to start: {waiting}" if waiting else "waiting to start", values
         if self.finished:
             return OK, (f"finished: {self.next_index} samples published up to t = "
                         f"{self.sim_time:.6g} s"), values
@@ -149,10 +173,10 @@ class TerrainNode(ModelNode):
 
     def tick(self) -> None:
         super().tick()
-        self._watch_subscribers()
-        self.pump()
+        self._on_timer()
 
     def _on_timer(self) -> None:
+        self._start_when_ready()
         self._watch_subscribers()
         self.pump()
 

@@ -1,0 +1,230 @@
+"""The whole graph as installed executables, one process each (DDS on localhost): terrain_node,
+vehicle_node, passenger_node, stability_node and recorder_node from the suite's colcon build.
+The vehicle_node is SIGKILLed mid-run and started again.  Seen only from outside, as a user of
+`ros2 run` would see it — the topics, /diagnostics and the recording:
+
+* the other processes keep running (they keep publishing /diagnostics) while it is gone;
+* after the restart the chassis and passenger streams resume after the last stamp before the
+  kill, in order; the new vehicle_node says on /diagnostics where it joined, the passenger
+  reports the gap in its input and the terrain its back-pressure resync;
+* the recorder marks the gap on vehicle/state and passenger/state, and after a clean shutdown
+  (SIGINT) the file holds every sample the probe saw before the kill.
+
+test_reliability_fault.py runs the same fault with the other nodes in-process, where their
+counters can be checked exactly.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+from pathlib import Path
+
+import pytest
+from sensor_msgs.msg import JointState
+
+from colcon_support import installed_env
+from ros_helpers import Probe, spin_until
+from vehicle_passenger.model.monitoring import WARN
+from vehicle_passenger.nodes.common import SAMPLE_QOS, serialized_stamp
+
+pytestmark = pytest.mark.timeout(240)
+
+
+class StampProbe(Probe):
+    """/diagnostics (Probe) plus the stamps seen on vehicle/state and passenger/state."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.chassis: list[float] = []
+        self.passenger: list[float] = []
+        self.create_subscription(JointState, "vehicle/state",
+                                 lambda d: self.chassis.append(serialized_stamp(d)),
+                                 SAMPLE_QOS, raw=True)
+        self.create_subscription(JointState, "passenger/state",
+                                 lambda d: self.passenger.append(serialized_stamp(d)),
+                                 SAMPLE_QOS, raw=True)
+
+
+class Graph:
+    """The installed executables, each in its own process, output kept in files."""
+
+    def __init__(self, install: Path, env: dict, logs: Path):
+        self.install, self.env, self.logs = install, env, logs
+        self.processes: dict[str, subprocess.Popen] = {}
+        self.starts = 0
+
+    def start(self, name: str, *parameters: str) -> subprocess.Popen:
+        self.starts += 1
+        exe = self.install / "lib" / "vehicle_passenger" / name
+        args = [str(exe), "--ros-args"]
+        for p in parameters:
+            args += ["-p", p]
+        log = open(self.logs / f"{self.starts:02d}_{name}.log", "wb")
+        self.processes[name] = subprocess.Popen(args, env=self.env, stdout=log,
+                                                stderr=subprocess.STDOUT)
+        log.close()
+        return self.processes[name]
+
+    def alive(self) -> bool:
+        return all(p.poll() is None for p in self.processes.values())
+
+    def dead(self) -> str:
+        """The output of the processes that have exited (for assertion messages)."""
+        return "\n".join(f"{log.name}: {log.read_text()[-1500:]}"
+                         for log in sorted(self.logs.glob("*.log"))
+                         if self.processes[log.stem.split("_", 1)[1]].poll() is not None)
+
+    def stop(self) -> dict[str, int]:
+        for p in self.processes.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        codes = {}
+        for name, p in self.processes.items():
+            try:
+                codes[name] = p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                codes[name] = p.wait(timeout=10)
+        return codes
+
+
+def test_every_node_in_its_own_process_survives_a_killed_vehicle_node(colcon_install,
+                                                                      ros_context, tmp_path):
+    from rclpy.experimental import EventsExecutor
+
+    from vehicle_passenger.recording import load
+
+    env = installed_env(colcon_install, ros_context.get_domain_id())
+    recording = tmp_path / "graph.mcap"
+    graph = Graph(colcon_install, env, tmp_path)
+    probe = StampProbe(context=ros_context)
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(probe)
+
+    def spin(condition, timeout):
+        return spin_until(executor, condition, timeout)
+
+    try:
+        graph.start("recorder_node", f"path:={recording}")
+        graph.start("stability_node")
+        graph.start("passenger_node")
+        graph.start("vehicle_node")
+        # As fast as the graph takes the samples (back-pressure); the terrain waits for its two
+        # subscribers (vehicle, recorder) and the passenger's acknowledgements before sample 0.
+        graph.start("terrain_node", "realtime_factor:=0.0", "start_subscribers:=2")
+        assert spin(lambda: len(probe.passenger) >= 2000 or not graph.alive(), 90.0), (
+            f"passenger/state: {len(probe.passenger)} samples before the kill")
+        assert graph.alive(), graph.dead()
+        steps = [b - a for a, b in zip(probe.passenger, probe.passenger[1:])]
+        assert max(steps) < 0.0015, max(steps)  # no gap (the file is checked from t = 0 below)
+        assert graph.alive()
+
+        # -- SIGKILL the vehicle process mid-run ------------------------------------------
+        vehicle = graph.processes["vehicle_node"]
+        vehicle.send_signal(signal.SIGKILL)
+        assert vehicle.wait(timeout=10) == -signal.SIGKILL
+        spin(lambda: False, 1.0)  # what was in flight
+        chassis_before, passenger_before = list(probe.chassis), list(probe.passenger)
+        history = len(probe.history)
+        # The others keep running: their /diagnostics keep coming (1 Hz each), no input moves.
+        names = ("terrain_node: pacing", "passenger_node: input", "stability_node: stability",
+                 "recorder: recording")
+        assert spin(lambda: all(any(n == name for n, _, _ in probe.history[history:])
+                                for name in names), 15.0), sorted({n for n, _, _ in probe.history})
+        assert len(probe.chassis) == len(chassis_before)
+        assert len(probe.passenger) == len(passenger_before)
+        assert all(p.poll() is None for n, p in graph.processes.items() if n != "vehicle_node")
+
+        # -- restart ------------------------------------------------------------------------
+        graph.start("vehicle_node")
+        assert spin(lambda: len(probe.passenger) >= len(passenger_before) + 2000
+                    or not graph.alive(), 90.0), (
+            f"after the restart: {len(probe.passenger) - len(passenger_before)} samples")
+        assert graph.alive(), graph.dead()
+        new_chassis = probe.chassis[len(chassis_before):]
+        new_passenger = probe.passenger[len(passenger_before):]
+        assert min(new_chassis) > chassis_before[-1] and new_chassis == sorted(set(new_chassis))
+        assert min(new_passenger) > passenger_before[-1]
+        assert new_passenger == sorted(set(new_passenger))
+
+        def status(name):
+            return probe.statuses.get(name, (None, "", {}))
+
+        # The new vehicle_node says where it joined; the passenger reports the gap; the
+        # terrain its resync; the recorder its marks.
+        assert spin(lambda: status("vehicle_node: input")[2].get("first_stamp")
+                    not in (None, "", "none"), 15.0), status("vehicle_node: input")
+        joined = float(status("vehicle_node: input")[2]["first_stamp"])
+        assert chassis_before[-1] < joined <= new_chassis[0] + 1e-9
+        assert spin(lambda: status("passenger_node: input")[0] == WARN
+                    and "1 gaps" in status("passenger_node: input")[1], 15.0), \
+            status("passenger_node: input")
+        assert spin(lambda: status("terrain_node: pacing")[2].get("resyncs", "0") != "0", 15.0)
+        assert spin(lambda: status("recorder: gaps")[0] == WARN, 15.0), \
+            status("recorder: gaps")
+        assert "/vehicle/state" in status("recorder: gaps")[1]
+    finally:
+        codes = graph.stop()
+        executor.shutdown()
+        probe.destroy_node()
+    # A clean shutdown on SIGINT (the recorder closes the file with its summary).
+    assert codes["recorder_node"] == 0, (tmp_path / "01_recorder_node.log").read_text()[-2000:]
+
+    rec = load(recording, progress=False)
+    assert rec.complete and not rec.problems
+    # Nothing was published into the void while discovery went on (start_subscribers): every
+    # stream starts at the beginning of the road, and the only gaps are the marked ones.
+    assert rec.road["t"][0] == rec.chassis["t"][0] == rec.passenger["t"][0] == 0.0
+    assert {g.topic for g in rec.gaps} <= {"vehicle/state", "passenger/state"}, rec.gaps
+    marks = {g.topic: g for g in rec.marked_gaps}
+    assert set(marks) == {"vehicle/state", "passenger/state"}, rec.marked_gaps
+    assert marks["vehicle/state"].start == pytest.approx(chassis_before[-1], abs=1e-9)
+    assert marks["vehicle/state"].end == pytest.approx(new_chassis[0], abs=1e-9)
+    assert marks["passenger/state"].start == pytest.approx(passenger_before[-1], abs=1e-9)
+    # Every sample the probe saw before the kill is in the file.
+    recorded = set(round(t, 9) for t in rec.chassis["t"])
+    assert all(round(t, 9) in recorded for t in chassis_before)
+    recorded = set(round(t, 9) for t in rec.passenger["t"])
+    assert all(round(t, 9) in recorded for t in passenger_before)
+
+
+def test_a_terrain_started_by_itself_waits_for_the_graph(ros_context):
+    """In-process, the rule the test above relies on: no sample before ``start_subscribers``
+    terrain/road subscribers and (as fast as possible, with back-pressure) a passenger/state
+    publisher exist; the pacing status says what it waits for; then sample 0 goes out."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from vehicle_passenger.nodes.terrain_node import TerrainNode
+
+    terrain = TerrainNode(context=ros_context, use_timers=False, parameter_overrides=[
+        Parameter("realtime_factor", value=0.0), Parameter("start_subscribers", value=1)])
+    other = rclpy.create_node("graph", context=ros_context)
+    executor = EventsExecutor(context=ros_context)
+    executor.add_node(terrain)
+    executor.add_node(other)
+    try:
+        spin_until(executor, lambda: False, 0.5)
+        level, message, _ = terrain._pacing_verdict()
+        assert terrain.next_index == 0 and not terrain.running
+        assert "terrain/road has 0 of 1 subscribers" in message
+        assert "passenger/state has no publisher yet" in message
+        stamps = []
+        other.create_subscription(JointState, "terrain/road",
+                                  lambda d: stamps.append(serialized_stamp(d)), SAMPLE_QOS,
+                                  raw=True)
+        spin_until(executor, lambda: False, 0.5)
+        assert terrain.next_index == 0  # the back-pressure's publisher is still missing
+        assert "passenger/state has no publisher yet" in terrain._pacing_verdict()[1]
+        other.create_publisher(JointState, "passenger/state", SAMPLE_QOS)
+        assert spin_until(executor, lambda: len(stamps) >= 10, 10.0)
+        assert stamps[0] == 0.0 and terrain.running
+        # No acknowledgement comes: it stops at the back-pressure window.
+        spin_until(executor, lambda: False, 0.5)
+        assert terrain.next_index == terrain.settings["max_samples_ahead"]
+    finally:
+        executor.shutdown()
+        terrain.destroy_node()
+        other.destroy_node()
