@@ -264,6 +264,18 @@ def analyze(rec: Recording, params: Parameters, out_dir: str | Path,
     return Analysis(summary, files)
 
 
+def _gap_lines(label: str, gaps: list[dict], most: int = 10) -> list[str]:
+    """The text of a list of gaps: a count line, then up to ``most`` of them."""
+    if not gaps:
+        return [f"{label}: none"]
+    lines = [f"{label}: {len(gaps)} ({sum(g['missing'] for g in gaps)} samples missing)"]
+    lines += [f"  {g['topic']}: {g['start']:.6f} s -> {g['end']:.6f} s ({g['missing']} missing)"
+              for g in gaps[:most]]
+    if len(gaps) > most:
+        lines.append(f"  ... and {len(gaps) - most} more")
+    return lines
+
+
 def summary_text(summary: dict) -> str:
     """The summary in words (what ``analyze`` prints without ``--json``)."""
     lines = [f"recording: {summary['file']} "
@@ -271,27 +283,8 @@ def summary_text(summary: dict) -> str:
              f"duration: {summary['duration']:.3f} s of simulation time"]
     lines.append("samples: " + ", ".join(f"{topic} {count}"
                                          for topic, count in summary["topics"].items()))
-    gaps = summary["gaps"]
-    if gaps:
-        lines.append(f"gaps: {len(gaps)} ({summary['missing_samples']} samples missing)")
-        for g in gaps[:10]:
-            lines.append(f"  {g['topic']}: {g['start']:.6f} s -> {g['end']:.6f} s "
-                         f"({g['missing']} missing)")
-        if len(gaps) > 10:
-            lines.append(f"  ... and {len(gaps) - 10} more")
-    else:
-        lines.append("gaps: none")
-    marked = summary["marked_gaps"]
-    if marked:
-        lines.append(f"gaps marked by the recorder: {len(marked)} "
-                     f"({sum(g['missing'] for g in marked)} samples missing)")
-        for g in marked[:10]:
-            lines.append(f"  {g['topic']}: {g['start']:.6f} s -> {g['end']:.6f} s "
-                         f"({g['missing']} missing)")
-        if len(marked) > 10:
-            lines.append(f"  ... and {len(marked) - 10} more")
-    else:
-        lines.append("gaps marked by the recorder: none")
+    lines += _gap_lines("gaps", summary["gaps"])
+    lines += _gap_lines("gaps marked by the recorder", summary["marked_gaps"])
     for topic, missing in summary["missing_sequence"].items():
         lines.append(f"lost: {topic}: {missing} messages missing from the sequence numbers")
     imp = summary["impacts"]
