@@ -16,6 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from test_properties import scenarios as physical_scenarios
 from vehicle_passenger.model import (GRAVITY, Model, ParameterError, SimulationLimitError,
                                      SimulationOptions, Terrain, Vehicle, load_parameters,
                                      make_parameters, simulate)
@@ -157,31 +158,12 @@ def test_streaming_with_the_cubic_hold_agrees():
 BASE = load_parameters()
 
 
-@st.composite
-def scenarios(draw):
-    mass = draw(st.floats(20.0, 300.0))
-    length = draw(st.floats(0.2, 1.5))
-    mgl = mass * GRAVITY * length
-    stiffness = draw(st.sampled_from([mgl, draw(st.floats(0.0, 5000.0))]))
-    values = dict(
-        passenger_mass=mass, bar_length=length, seat_stiffness=stiffness,
-        seat_damping=draw(st.sampled_from([0.0, draw(st.floats(0.0, 500.0))])),
-        front_wall=length * draw(st.floats(0.05, 0.99)),
-        rear_wall=length * draw(st.floats(0.05, 0.99)),
-        front_restitution=draw(st.sampled_from([0.0, 1.0, draw(st.floats(0.0, 1.0))])),
-        rear_restitution=draw(st.sampled_from([0.0, 1.0, draw(st.floats(0.0, 1.0))])),
-        amplitude=draw(st.floats(0.0, 1.0)),
-        wavelength=draw(st.floats(2.0, 50.0)),
-        speed=draw(st.floats(1.0, 40.0)),
-    )
-    return values, draw(st.floats(0.0, 1.0)), draw(st.floats(-10.0, 10.0)), draw(st.booleans())
-
-
 @settings(max_examples=int(os.environ.get("VP_HYPOTHESIS_EXAMPLES", "80")), deadline=None,
           suppress_health_check=[HealthCheck.too_slow])
-@given(scenarios())
-def test_both_paths_agree_over_the_parameter_space(scenario):
-    values, fraction, theta_dot0, transient = scenario
+@given(physical_scenarios(), st.booleans())
+def test_both_paths_agree_over_the_parameter_space(scenario, transient):
+    # The parameter space (with its edge cases) of the invariant tests, plus chassis transients.
+    values, fraction, theta_dot0, t0 = scenario
     try:
         params = make_parameters(BASE, **values)
     except ParameterError:
@@ -193,7 +175,7 @@ def test_both_paths_agree_over_the_parameter_space(scenario):
     for compiled in (True, False):
         options = SimulationOptions(max_impacts=5000, compiled=compiled)
         try:
-            results.append(simulate(model, 0.3, theta0, theta_dot0, 3.0, options))
+            results.append(simulate(model, t0, theta0, theta_dot0, 3.0, options))
         except SimulationLimitError as exc:
             results.append(exc.result)
     _assert_same(*results)
