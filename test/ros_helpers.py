@@ -12,7 +12,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.node import Node
 
-from vehicle_passenger.nodes.common import DIAGNOSTICS_QOS
+from vehicle_passenger.nodes.common import DIAGNOSTICS_QOS, SAMPLE_QOS, serialized_stamp
 
 
 def spin_until(executor, condition: Callable[[], bool], timeout: float, step: float = 0.02
@@ -80,6 +80,35 @@ class Probe(Node):
                     ParameterType.PARAMETER_BOOL: value.bool_value}.get(value.type)
         finally:
             self.destroy_client(client)
+
+
+
+class StampProbe(Probe):
+    """:class:`Probe` plus the stamps (s) seen on vehicle/state and passenger/state, and the
+    number of /diagnostics messages received."""
+
+    def __init__(self, **kwargs):
+        from sensor_msgs.msg import JointState
+
+        super().__init__(**kwargs)
+        self.chassis: list[float] = []
+        self.passenger: list[float] = []
+        self.diagnostics_seen = 0
+        self.samples = [
+            self.create_subscription(JointState, "vehicle/state",
+                                     lambda d: self.chassis.append(serialized_stamp(d)),
+                                     SAMPLE_QOS, raw=True),
+            self.create_subscription(JointState, "passenger/state",
+                                     lambda d: self.passenger.append(serialized_stamp(d)),
+                                     SAMPLE_QOS, raw=True)]
+
+    def matched(self) -> bool:
+        """Both sample subscriptions are matched with a publisher (discovery is done)."""
+        return all(s.get_publisher_count() > 0 for s in self.samples)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        super()._on_diagnostics(msg)
+        self.diagnostics_seen += 1
 
 
 def _value(value) -> ParameterValue:

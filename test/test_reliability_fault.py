@@ -23,13 +23,11 @@ from pathlib import Path
 
 import pytest
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import JointState
 
 from colcon_support import installed_env
 from recording_support import rosbags_stamps_and_marks
-from ros_helpers import Probe
+from ros_helpers import StampProbe
 from vehicle_passenger.model.monitoring import WARN
-from vehicle_passenger.nodes.common import SAMPLE_QOS, serialized_stamp
 from vehicle_passenger.nodes.passenger_node import PassengerNode
 from vehicle_passenger.nodes.pipeline import Pipeline
 from vehicle_passenger.nodes.recorder_node import RecorderNode
@@ -46,26 +44,6 @@ INTERVAL_NS = 1_000_000
 
 def _ns(seconds: float) -> int:
     return round(seconds * 1e9)
-
-
-class StampProbe(Probe):
-    """/diagnostics (Probe) plus the stamps seen on vehicle/state and passenger/state."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.chassis: list[float] = []
-        self.passenger: list[float] = []
-        self.diagnostics_seen = 0
-        self.create_subscription(JointState, "vehicle/state",
-                                 lambda d: self.chassis.append(serialized_stamp(d)),
-                                 SAMPLE_QOS, raw=True)
-        self.create_subscription(JointState, "passenger/state",
-                                 lambda d: self.passenger.append(serialized_stamp(d)),
-                                 SAMPLE_QOS, raw=True)
-
-    def _on_diagnostics(self, msg) -> None:
-        super()._on_diagnostics(msg)
-        self.diagnostics_seen += 1
 
 
 def _start_vehicle(install: Path, domain: int, cwd: Path) -> subprocess.Popen:

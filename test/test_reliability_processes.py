@@ -18,32 +18,18 @@ from __future__ import annotations
 
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
 from sensor_msgs.msg import JointState
 
 from colcon_support import installed_env
-from ros_helpers import Probe, spin_until
+from ros_helpers import StampProbe, spin_until
 from vehicle_passenger.model.monitoring import WARN
 from vehicle_passenger.nodes.common import SAMPLE_QOS, serialized_stamp
 
 pytestmark = pytest.mark.timeout(240)
-
-
-class StampProbe(Probe):
-    """/diagnostics (Probe) plus the stamps seen on vehicle/state and passenger/state."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.chassis: list[float] = []
-        self.passenger: list[float] = []
-        self.create_subscription(JointState, "vehicle/state",
-                                 lambda d: self.chassis.append(serialized_stamp(d)),
-                                 SAMPLE_QOS, raw=True)
-        self.create_subscription(JointState, "passenger/state",
-                                 lambda d: self.passenger.append(serialized_stamp(d)),
-                                 SAMPLE_QOS, raw=True)
 
 
 class Graph:
@@ -75,7 +61,17 @@ class Graph:
                          for log in sorted(self.logs.glob("*.log"))
                          if self.processes[log.stem.split("_", 1)[1]].poll() is not None)
 
-    def stop(self) -> dict[str, int]:
+    def stop(self, drain: float = 1.0) -> dict[str, int]:
+        """SIGINT to the terrain (the source) first, ``drain`` seconds for the samples in flight
+        to reach the recorder, then SIGINT to the others."""
+        terrain = self.processes.get("terrain_node")
+        if terrain is not None and terrain.poll() is None:
+            terrain.send_signal(signal.SIGINT)
+            try:
+                terrain.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                pass
+            time.sleep(drain)
         for p in self.processes.values():
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
@@ -112,6 +108,8 @@ def test_every_node_in_its_own_process_survives_a_killed_vehicle_node(colcon_ins
         graph.start("vehicle_node")
         # As fast as the graph takes the samples (back-pressure); the terrain waits for its two
         # subscribers (vehicle, recorder) and the passenger's acknowledgements before sample 0.
+        # (The probe must be matched too, or it misses the start: its discovery can lag.)
+        assert spin(probe.matched, 60.0), "the probe did not discover the graph"
         graph.start("terrain_node", "realtime_factor:=0.0", "start_subscribers:=2")
         assert spin(lambda: len(probe.passenger) >= 2000 or not graph.alive(), 90.0), (
             f"passenger/state: {len(probe.passenger)} samples before the kill")
@@ -124,21 +122,30 @@ def test_every_node_in_its_own_process_survives_a_killed_vehicle_node(colcon_ins
         vehicle = graph.processes["vehicle_node"]
         vehicle.send_signal(signal.SIGKILL)
         assert vehicle.wait(timeout=10) == -signal.SIGKILL
-        spin(lambda: False, 1.0)  # what was in flight
-        chassis_before, passenger_before = list(probe.chassis), list(probe.passenger)
         history = len(probe.history)
-        # The others keep running: their /diagnostics keep coming (1 Hz each), no input moves.
+        # The others keep running: their /diagnostics keep coming (1 Hz each).
         names = ("terrain_node: pacing", "passenger_node: input", "stability_node: stability",
                  "recorder: recording")
         assert spin(lambda: all(any(n == name for n, _, _ in probe.history[history:])
                                 for name in names), 15.0), sorted({n for n, _, _ in probe.history})
-        assert len(probe.chassis) == len(chassis_before)
-        assert len(probe.passenger) == len(passenger_before)
         assert all(p.poll() is None for n, p in graph.processes.items() if n != "vehicle_node")
+        # No input moves: once what was in flight has arrived (the passenger works off its
+        # queue; on 2 loaded cores that can take a while), the streams stand still for 2 s.
+        counts = []
+
+        def settled():
+            counts.append((len(probe.chassis), len(probe.passenger)))
+            return len(counts) > 100 and counts[-1] == counts[-101]
+
+        assert spin(settled, 30.0), counts[-1]
+        probe.statuses.pop("vehicle_node: input", None)  # the killed node's last word
+        chassis_before, passenger_before = list(probe.chassis), list(probe.passenger)
 
         # -- restart ------------------------------------------------------------------------
         graph.start("vehicle_node")
-        assert spin(lambda: len(probe.passenger) >= len(passenger_before) + 2000
+        # (and the probe has discovered the new vehicle_node too: it can lag behind the graph)
+        assert spin(lambda: (len(probe.passenger) >= len(passenger_before) + 2000
+                             and len(probe.chassis) > len(chassis_before))
                     or not graph.alive(), 90.0), (
             f"after the restart: {len(probe.passenger) - len(passenger_before)} samples")
         assert graph.alive(), graph.dead()
@@ -177,17 +184,29 @@ def test_every_node_in_its_own_process_survives_a_killed_vehicle_node(colcon_ins
     # stream starts at the beginning of the road, and the only gaps are the marked ones.
     assert rec.road["t"][0] == rec.chassis["t"][0] == rec.passenger["t"][0] == 0.0
     assert {g.topic for g in rec.gaps} <= {"vehicle/state", "passenger/state"}, rec.gaps
-    marks = {g.topic: g for g in rec.marked_gaps}
-    assert set(marks) == {"vehicle/state", "passenger/state"}, rec.marked_gaps
-    assert marks["vehicle/state"].start == pytest.approx(chassis_before[-1], abs=1e-9)
-    assert marks["vehicle/state"].end == pytest.approx(new_chassis[0], abs=1e-9)
-    assert marks["passenger/state"].start == pytest.approx(passenger_before[-1], abs=1e-9)
-    # Every sample the probe saw before the kill is in the file.
-    recorded = set(round(t, 9) for t in rec.chassis["t"])
-    assert all(round(t, 9) in recorded for t in chassis_before)
-    recorded = set(round(t, 9) for t in rec.passenger["t"])
-    assert all(round(t, 9) in recorded for t in passenger_before)
+    # The recorder marked what it recorded: its marks are the gaps in the file's stamps.
+    def spans(gaps):
+        return sorted((g.topic, round(g.start, 9), round(g.end, 9)) for g in gaps)
 
+    assert spans(rec.marked_gaps) == spans(rec.gaps), (rec.marked_gaps, rec.gaps)
+    # Each sample stream has a marked gap around the kill: it starts inside the stream before
+    # the kill and ends inside the stream after the restart.  (Where exactly depends on which
+    # samples were in flight when the process died, which differs between subscribers.)
+    for topic, before, after in (("vehicle/state", chassis_before, new_chassis),
+                                 ("passenger/state", passenger_before, new_passenger)):
+        marks = [g for g in rec.marked_gaps if g.topic == topic]
+        assert any(before[0] <= g.start < after[0] and before[-1] < g.end <= after[-1]
+                   for g in marks), (topic, marks, before[-1], after[0])
+    assert len([g for g in rec.marked_gaps if g.topic == "vehicle/state"]) == 1
+    # Nothing recorded is lost: every passenger sample the probe saw while the recorder ran is
+    # in the file (that process was never killed), and every chassis sample up to the mark.
+    recorded = set(round(t, 9) for t in rec.passenger["t"])
+    missing = [t for t in passenger_before + new_passenger if round(t, 9) not in recorded]
+    assert not missing, (len(missing), missing[:3], missing[-3:], rec.passenger["t"][-1])
+    mark = next(g for g in rec.marked_gaps if g.topic == "vehicle/state")
+    recorded = set(round(t, 9) for t in rec.chassis["t"])
+    missing = [t for t in chassis_before if t <= mark.start and round(t, 9) not in recorded]
+    assert not missing, (len(missing), missing[:3], missing[-3:], mark)
 
 def test_a_terrain_started_by_itself_waits_for_the_graph(ros_context):
     """In-process, the rule the test above relies on: no sample before ``start_subscribers``
