@@ -43,6 +43,19 @@ def test_gate_rejects_and_counts():
     assert values["repeated_stamp"] == 1 and values["non_finite"] == 3
 
 
+def test_gate_tells_overflowing_finite_values_from_non_finite_ones():
+    """The finiteness check sums first: finite values whose sum overflows are still finite,
+    an inf and a NaN that would cancel in no sum are not."""
+    gate = SampleGate(NAMES)
+    big = 1.7e308
+    assert gate.check(0.0, NAMES, [big, big], [big, big]).accepted
+    assert gate.check(0.001, NAMES, [big, -big], [-big, -big]).accepted
+    assert gate.check(0.002, NAMES, [math.inf, -math.inf], [0, 0]).problem == "non_finite"
+    assert gate.check(0.002, NAMES, [big, big], [math.nan, 0]).problem == "non_finite"
+    assert gate.check(-math.inf, NAMES, [0, 0], [0, 0]).problem == "non_finite"
+    assert gate.accepted == 2 and gate.counts["non_finite"] == 3
+
+
 def test_gates_say_when_their_status_changed():
     """``changed``: a count moved (a rejection, a gap), so the node refreshes its ``input``
     status exactly then; a regular input changes nothing."""

@@ -1,10 +1,13 @@
 """Sample-by-sample integration (what the nodes run) against the offline closed form."""
 
+import math
+
 import numpy as np
 import pytest
 
 from vehicle_passenger.model import Terrain, Vehicle, load_parameters, simulate
-from vehicle_passenger.model.streaming import SampleError, StreamingPassenger, StreamingVehicle
+from vehicle_passenger.model.streaming import (SampleError, StreamingPassenger, StreamingVehicle,
+                                               all_finite)
 
 
 def _stream(params, duration, rate=1000.0, hold="cubic", state0=None):
@@ -62,3 +65,10 @@ def test_rejected_samples_leave_the_state_untouched():
         assert (passenger.time, passenger.theta, passenger.theta_dot) == before
     passenger.step(0.002, 0.0202, 0.1)  # and it recovers on the next good sample
     assert passenger.time == 0.002
+
+
+def test_all_finite_is_value_by_value_where_the_sum_overflows():
+    big = 1.7e308
+    assert all_finite((big, big), (big,)) and all_finite(()) and all_finite((0.0,), [-big, -big])
+    assert not all_finite((1.0, math.nan)) and not all_finite((big,), (math.inf,))
+    assert not all_finite((math.inf, -math.inf)) and not all_finite((-math.inf,))

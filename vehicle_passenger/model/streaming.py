@@ -35,8 +35,20 @@ class SampleError(ValueError):
         self.kind = kind
 
 
+def all_finite(*sequences: Sequence[float]) -> bool:
+    """Every value of ``sequences`` is finite.  Run once per sample of 1 kHz streams, so the
+    sum first: a finite sum implies finite values (an inf or a NaN makes it non-finite); only
+    a non-finite sum, which finite values also give when they overflow, is checked value by
+    value."""
+    total = 0.0
+    for values in sequences:
+        total += sum(values)
+    return math.isfinite(total) or all(math.isfinite(v) for values in sequences
+                                       for v in values)
+
+
 def _check_sample(t_prev: float, t: float, values: Sequence[float]) -> None:
-    if not all(math.isfinite(v) for v in (t, *values)):
+    if not all_finite((t,), values):
         raise SampleError("non_finite", f"non-finite value in sample at t = {t!r}")
     if t == t_prev:
         raise SampleError("repeated_stamp", f"repeated stamp t = {t!r} s")
@@ -62,6 +74,7 @@ class StreamingVehicle:
         self._params = params
         self._vehicle = Vehicle.from_parameters(params)
         self._holds: dict[float, FirstOrderHold | CubicHold] = {}
+        self._holds_by_dt: dict[float, FirstOrderHold | CubicHold] = {}  # by the exact dt
         self.time = float(t0)
         self.road = np.asarray(road0, dtype=float)
         if state0 is None:
@@ -74,12 +87,14 @@ class StreamingVehicle:
         self._params = params
         self._vehicle = Vehicle.from_parameters(params)
         self._holds.clear()
+        self._holds_by_dt.clear()
 
-    def step(self, t: float, y1: float, y2: float, dy1: float, dy2: float) -> np.ndarray:
-        """Advance to the road sample at ``t``; returns ``(x, ψ, ẋ, ψ̇)`` at ``t``."""
-        _check_sample(self.time, t, (y1, y2, dy1, dy2))
-        dt = t - self.time
-        key = float(f"{dt:.12g}")  # stamps in float seconds jitter in the last bits
+    def _hold(self, dt: float) -> FirstOrderHold | CubicHold:
+        """The discretisation over ``dt`` s, built once per ``dt`` to 12 digits: stamps in float
+        seconds jitter in the last bits, and each distinct value is looked up by itself first."""
+        if len(self._holds_by_dt) > 256:
+            self._holds_by_dt.clear()
+        key = float(f"{dt:.12g}")
         hold = self._holds.get(key)
         if hold is None:
             if len(self._holds) > 64:
@@ -87,6 +102,15 @@ class StreamingVehicle:
             build = (self._vehicle.cubic_hold if self.hold == "cubic"
                      else self._vehicle.first_order_hold)
             hold = self._holds[key] = build(dt)
+        return hold
+
+    def step(self, t: float, y1: float, y2: float, dy1: float, dy2: float) -> np.ndarray:
+        """Advance to the road sample at ``t``; returns ``(x, ψ, ẋ, ψ̇)`` at ``t``."""
+        _check_sample(self.time, t, (y1, y2, dy1, dy2))
+        dt = t - self.time
+        hold = self._holds_by_dt.get(dt)
+        if hold is None:
+            hold = self._holds_by_dt[dt] = self._hold(dt)
         u1 = np.array([y1, y2, dy1, dy2])
         self.state = hold.step(self.state, self.road, u1)
         self.road, self.time = u1, float(t)

@@ -12,6 +12,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
+from vehicle_passenger.model.streaming import all_finite
 from vehicle_passenger.monitoring.gaps import DEFAULT_GAP_FACTOR, GapDetector
 from vehicle_passenger.monitoring.levels import OK, WARN, Verdict
 from vehicle_passenger.monitoring.plausibility import (DEFAULT_MAX_GAP, DEFAULT_RESYNC_SAMPLES,
@@ -64,6 +65,12 @@ class Admission:
         return self.problem is None
 
 
+# The two admissions of an accepted sample, shared (an Admission is immutable): the gates run
+# once per sample of 1 kHz streams.
+_ACCEPTED = Admission()
+_ACCEPTED_CHANGED = Admission(changed=True)
+
+
 class SampleGate:
     """Checks a stream of stamped samples ``(t, names, position, velocity)``.
 
@@ -112,18 +119,19 @@ class SampleGate:
               velocity: Sequence[float]) -> Admission:
         """Accept (possibly counting a gap) or reject (counting why) one sample."""
         problem = self._problem(t, names, position, velocity)
-        if problem in STAMP_PROBLEMS and self.resynchroniser.offer(t, self.max_gap):
-            return self._resync(t)
         if problem is not None:
+            if problem in STAMP_PROBLEMS and self.resynchroniser.offer(t, self.max_gap):
+                return self._resync(t)
             return self.reject(problem)
-        self.resynchroniser.clear()
+        if self.resynchroniser.run:
+            self.resynchroniser.clear()
         gap = self.stamps.step(t) is not None
         if gap:
             self.counts[GAP] += 1
         if self.first_time is None:
             self.first_time = t
         self.accepted += 1
-        return Admission(changed=gap)
+        return _ACCEPTED_CHANGED if gap else _ACCEPTED
 
     def _resync(self, t: float) -> Admission:
         """Accept ``t`` as the first sample of a new timeline (the gap rule starts afresh)."""
@@ -149,7 +157,7 @@ class SampleGate:
             return "wrong_length"
         if tuple(names) != self.names:
             return "wrong_names"
-        if not math.isfinite(t) or not all(math.isfinite(v) for v in (*position, *velocity)):
+        if not all_finite((t,), position, velocity):
             return "non_finite"
         if self.envelope is not None and not self.envelope.contains(position, velocity):
             return "implausible_value"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import le
 from typing import Sequence
 
 from vehicle_passenger.model.parameters import Parameters
@@ -38,8 +39,9 @@ class Envelope:
     velocity: tuple[float, ...]
 
     def contains(self, position: Sequence[float], velocity: Sequence[float]) -> bool:
-        return (all(abs(v) <= m for v, m in zip(position, self.position))
-                and all(abs(v) <= m for v, m in zip(velocity, self.velocity)))
+        # (maps, not generators: once per sample of 1 kHz streams)
+        return (all(map(le, map(abs, position), self.position))
+                and all(map(le, map(abs, velocity), self.velocity)))
 
 
 #: ``terrain/road`` (vehicle_node's input): heights y1, y2 (m) and velocities ẏ1, ẏ2 (m/s).
