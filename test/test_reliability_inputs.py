@@ -498,6 +498,7 @@ def _prime_with_chassis(node, params, start: float, end: float) -> None:
     1 kHz over [start, end] s, given to the node's chassis callback in-process, then the
     monitor updates that became due (the node's timer would run them)."""
     import numpy as np
+    from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
     from vehicle_passenger.model.simulate import Model
@@ -509,7 +510,7 @@ def _prime_with_chassis(node, params, start: float, end: float) -> None:
         msg = JointState(name=list(interfaces.CHASSIS_JOINTS), position=[0.0, float(psi[k])],
                          velocity=[0.0, float(psi_dot[k])])
         msg.header.stamp = seconds_to_stamp(float(t[k]))
-        node._on_chassis(msg)
+        node._on_chassis(serialize_message(msg))  # (the node subscribes to the CDR bytes)
     node.update_if_due()
 
 

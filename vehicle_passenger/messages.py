@@ -15,16 +15,26 @@ from vehicle_passenger.model.excitation import orientation_missing, quaternion_p
 from vehicle_passenger.model.simulate import Impact
 
 
-def stamp_to_seconds(stamp) -> float:
-    """A ``builtin_interfaces/Time`` in seconds (``sec + nanosec / 10^9``, the rule of every
+def stamp_seconds(sec: int, nanosec: int) -> float:
+    """A stamp's ``sec``, ``nanosec`` in seconds (``sec + nanosec / 10^9``, the rule of every
     reader of stamps in the package: nodes, recorder, recording reader)."""
-    return stamp.sec + stamp.nanosec / 1e9
+    return sec + nanosec / 1e9
+
+
+def stamp_to_seconds(stamp) -> float:
+    """A ``builtin_interfaces/Time`` in seconds (:func:`stamp_seconds`)."""
+    return stamp_seconds(stamp.sec, stamp.nanosec)
+
+
+def seconds_to_sec_nanosec(t: float) -> tuple[int, int]:
+    """``t`` (s) as a stamp's ``(sec, nanosec)``, rounded to the nanosecond."""
+    return divmod(round(t * 1e9), 1_000_000_000)
 
 
 def seconds_to_stamp(t: float) -> Time:
     """``t`` (s) as a ``builtin_interfaces/Time``, rounded to the nanosecond."""
-    ns = round(t * 1e9)
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = seconds_to_sec_nanosec(t)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 class TimeBase:

@@ -10,7 +10,7 @@ import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -26,7 +26,6 @@ from rclpy.parameter_event_handler import ParameterEventHandler
 from rclpy.signals import SignalHandlerOptions
 
 from vehicle_passenger.interfaces import DIAGNOSTICS_TOPIC, TOPICS_BY_NAME
-from vehicle_passenger.messages import stamp_to_seconds
 from vehicle_passenger.model.parameters import (SPECS_BY_NAME, ParameterError, Parameters,
                                                 make_parameters)
 from vehicle_passenger.model.streaming import SampleError
@@ -35,6 +34,7 @@ from vehicle_passenger.monitoring.following import ParameterFollowing
 from vehicle_passenger.nodes.parameters import (NODE_SPECS_BY_NAME, CheckedValues,
                                                 NodeParameterSpec, check_values, owners_of)
 from vehicle_passenger.nodes.signals import StopFlag
+from vehicle_passenger.recording.cdr import JointStateCodec
 from vehicle_passenger.recording.qos import to_rclpy
 from vehicle_passenger.recording.schemas import message_class
 
@@ -117,19 +117,19 @@ def ros_session(args=None, *, errors: tuple = (), name: str = "") -> Iterator[Se
 
 
 class StatePublisher:
-    """The publisher of a node's JointState stream (``name`` = the stream's joints): one message
-    object reused, ``publish`` serialises at once."""
+    """The publisher of a node's JointState stream (``name`` = the stream's joints), published
+    as CDR bytes (:class:`~vehicle_passenger.recording.cdr.JointStateCodec`: no message object
+    per sample)."""
 
     def __init__(self, node: Node, topic: str, joints: tuple[str, ...]):
+        assert TOPICS_BY_NAME[topic].type == "sensor_msgs/msg/JointState", topic
         self.publisher = topic_publisher(node, topic)
-        self._msg = message_class(TOPICS_BY_NAME[topic].type)(name=list(joints))
+        self.codec = JointStateCodec(joints)
 
-    def publish(self, stamp, position: list[float], velocity: list[float]) -> None:
-        msg = self._msg
-        msg.header.stamp = stamp
-        msg.position = position
-        msg.velocity = velocity
-        self.publisher.publish(msg)
+    def publish(self, sec: int, nanosec: int, position: Sequence[float],
+                velocity: Sequence[float]) -> None:
+        """One message stamped ``sec``, ``nanosec``."""
+        self.publisher.publish(self.codec.encode(sec, nanosec, position, velocity))
 
     def get_subscription_count(self) -> int:
         return self.publisher.get_subscription_count()
@@ -426,13 +426,12 @@ class ModelNode(Node):
         if self.follower is not None:
             self.follower.poll()
 
-    def take_sample(self, gate: SampleGate, health: ModelHealth, msg, what: str,
+    def take_sample(self, gate: SampleGate, health: ModelHealth, sample: tuple, what: str,
                     step: Callable[[float], Any], publish: Callable[[Any], None],
-                    reset: Callable[[], None], sample: tuple | None = None) -> None:
-        """One JointState input sample: checked by ``gate``; if accepted ``step(t)`` runs the
-        model (``t`` its stamp, s) and ``publish(result)`` the outputs.  ``sample`` = ``(t,
-        names, position, velocity)`` gives them for an input that is not a JointState (an
-        Imu, its stamp in the node's time base).
+                    reset: Callable[[], None]) -> None:
+        """One input sample ``(t, names, position, velocity)`` (``t`` its stamp in the node's
+        time base, s): checked by ``gate``; if accepted ``step(t)`` runs the model and
+        ``publish(result)`` the outputs.
 
         A sample that starts a new timeline (``Admission.resync``) first calls ``reset()``: the
         model starts afresh there.  A sample the model refuses (:class:`SampleError`,
@@ -442,8 +441,6 @@ class ModelNode(Node):
         from its initial state at the next sample, or, when it failed within ``MIN_STEPS`` steps
         of its (re)start, it cannot proceed (``health.failed``) and every later sample is refused.
         The ``input`` status is refreshed whenever the gate's counts changed."""
-        if sample is None:
-            sample = (stamp_to_seconds(msg.header.stamp), msg.name, msg.position, msg.velocity)
         t = sample[0]
         admission = gate.check(*sample)
         if admission.accepted and health.failed:

@@ -25,7 +25,7 @@ import math
 
 from vehicle_passenger.interfaces import (CHASSIS_INPUTS, CHASSIS_JOINTS, IMPACTS_TOPIC,
                                           IMU_TOPIC, PASSENGER_JOINTS, PASSENGER_TOPIC)
-from vehicle_passenger.messages import TimeBase, impact_to_msg, imu_pitch
+from vehicle_passenger.messages import TimeBase, impact_to_msg, imu_pitch, stamp_seconds
 from vehicle_passenger.model.parameters import ParameterError
 from vehicle_passenger.model.streaming import StreamingPassenger
 from vehicle_passenger.monitoring import ModelHealth, SampleGate
@@ -33,6 +33,7 @@ from vehicle_passenger.monitoring.plausibility import chassis_envelope
 from vehicle_passenger.nodes.common import (ModelNode, StatePublisher, run_node,
                                             topic_publisher, topic_subscription, waiting_for)
 from vehicle_passenger.nodes.parameters import PASSENGER_PARAMETERS, node_parameter_names
+from vehicle_passenger.recording.cdr import JointStateCodec
 
 
 class PassengerNode(ModelNode):
@@ -53,8 +54,9 @@ class PassengerNode(ModelNode):
         self.input_topic = CHASSIS_INPUTS[s["chassis_input"]]
         #: IMU stamps are wall clock: seconds after the first one's whole second
         self.time_base = TimeBase() if self.input_topic == IMU_TOPIC else None
-        source = topic_subscription(self, self.input_topic,
-                                    self._on_imu if self.time_base else self._on_chassis)
+        self._chassis_codec = JointStateCodec(CHASSIS_JOINTS)
+        source = (topic_subscription(self, self.input_topic, self._on_imu) if self.time_base
+                  else topic_subscription(self, self.input_topic, self._on_chassis, raw=True))
         self.diagnostics.add("input", lambda: self.gate.verdict(
             self.input_topic, waiting_for(source, self.input_topic)))
         self.diagnostics.add("model", self.health.verdict)
@@ -72,17 +74,22 @@ class PassengerNode(ModelNode):
             if self.gate.reject("no_orientation").changed:
                 self.diagnostics.refresh("input")
             return
-        sample = (self.time_base.seconds(msg.header.stamp), CHASSIS_JOINTS,
-                  (0.0, pitch.psi), (0.0, pitch.psi_dot))  # an IMU gives no heave
-        self._take(msg, sample)
+        stamp = msg.header.stamp
+        sample = (self.time_base.seconds(stamp), CHASSIS_JOINTS, (0.0, pitch.psi),
+                  (0.0, pitch.psi_dot))  # an IMU gives no heave
+        self._take(stamp.sec, stamp.nanosec, sample)
 
-    def _on_chassis(self, msg) -> None:
-        self._take(msg, None)
+    def _on_chassis(self, data: bytes) -> None:
+        """One ``vehicle/state`` message (CDR bytes)."""
+        chassis = self._chassis_codec.decode(data)
+        self._take(chassis.sec, chassis.nanosec,
+                   (stamp_seconds(chassis.sec, chassis.nanosec), chassis.names,
+                    chassis.position, chassis.velocity))
 
-    def _take(self, msg, sample: tuple | None) -> None:
-        """One chassis sample: a vehicle/state ``msg`` (``sample`` None) or an Imu ``msg`` with
-        its ``sample`` = (t, names, position, velocity) in the node's time base."""
-        position, velocity = (msg.position, msg.velocity) if sample is None else sample[2:]
+    def _take(self, sec: int, nanosec: int, sample: tuple) -> None:
+        """One chassis sample stamped ``sec``, ``nanosec``: ``sample`` = (t, names, position,
+        velocity), ``t`` in the node's time base."""
+        position, velocity = sample[2:]
 
         def step(t: float) -> list:
             psi, psi_dot = position[1], velocity[1]  # the gate checked the lengths
@@ -104,11 +111,10 @@ class PassengerNode(ModelNode):
                 self.impact_count += 1
                 self._impacts.publish(impact_to_msg(impact, self.time_base))
             p, psi, psi_dot = self.passenger, position[1], velocity[1]
-            self._state.publish(msg.header.stamp, [p.theta, p.theta + psi],  # θ = Θ + ψ, Eq. (1)
-                                [p.theta_dot, p.theta_dot + psi_dot])
+            self._state.publish(sec, nanosec, (p.theta, p.theta + psi),  # θ = Θ + ψ, Eq. (1)
+                                (p.theta_dot, p.theta_dot + psi_dot))
 
-        self.take_sample(self.gate, self.health, msg, "chassis", step, publish, self._reset,
-                         sample)
+        self.take_sample(self.gate, self.health, sample, "chassis", step, publish, self._reset)
 
     def _reset(self) -> None:
         """The passenger restarts from ``theta0``, ``theta_dot0`` at the next sample."""

@@ -36,7 +36,7 @@ from vehicle_passenger.interfaces import (CHASSIS_INPUTS, CHASSIS_JOINTS, EXCITA
                                           MARGIN_COLUMNS, MARGIN_KINDS, MARGIN_TOPIC,
                                           ORBIT_COLUMNS, ORBITS_TOPIC)
 from vehicle_passenger.messages import (TimeBase, impact_from_msg, imu_pitch, seconds_to_stamp,
-                                        stamp_to_seconds)
+                                        stamp_seconds, stamp_to_seconds)
 from vehicle_passenger.model.forced import same_excitation
 from vehicle_passenger.monitoring import OK, ImpactGate, SampleGate
 from vehicle_passenger.monitoring.orbit import MAX_RECENT, OrbitMonitor
@@ -46,6 +46,7 @@ from vehicle_passenger.nodes.common import (WALL_CLOCK, ModelNode, run_node, top
                                             topic_subscription)
 from vehicle_passenger.nodes.parameters import (MONITOR_PARAMETERS, PASSENGER_PARAMETERS,
                                                 monitor_settings, node_parameter_names)
+from vehicle_passenger.recording.cdr import JointStateCodec
 
 #: Wall-clock period of the update timer, s.
 RECOMPUTE_PERIOD = 0.02
@@ -129,7 +130,11 @@ class StabilityNode(ModelNode):
         self._orbits = topic_publisher(self, ORBITS_TOPIC)
         self._excitation = topic_publisher(self, EXCITATION_TOPIC)
         self._margin = topic_publisher(self, MARGIN_TOPIC)
-        topic_subscription(self, self.input_topic, self._on_chassis)
+        self._chassis_codec = JointStateCodec(CHASSIS_JOINTS)
+        if self.time_base is None:
+            topic_subscription(self, self.input_topic, self._on_chassis, raw=True)
+        else:
+            topic_subscription(self, self.input_topic, self._on_imu)
         topic_subscription(self, IMPACTS_TOPIC, self._on_impact)
         if self.use_timers:
             self.create_timer(RECOMPUTE_PERIOD, self.update_if_due,
@@ -148,17 +153,24 @@ class StabilityNode(ModelNode):
         return seconds_to_stamp(t) if self.time_base is None else self.time_base.stamp(t)
 
     # -- chassis samples ----------------------------------------------------------------------
-    def _on_chassis(self, msg) -> None:
-        if self.time_base is None:
-            sample = (stamp_to_seconds(msg.header.stamp), msg.name, msg.position, msg.velocity)
-        else:
-            pitch = imu_pitch(msg)
-            if not pitch.has_orientation:
-                self.gate.reject("no_orientation")
-                self.diagnostics.refresh("chassis input")
-                return
-            sample = (self.time_base.seconds(msg.header.stamp), CHASSIS_JOINTS,
-                      (0.0, pitch.psi), (0.0, pitch.psi_dot))
+    def _on_chassis(self, data: bytes) -> None:
+        """One ``vehicle/state`` message (CDR bytes)."""
+        chassis = self._chassis_codec.decode(data)
+        self._take((stamp_seconds(chassis.sec, chassis.nanosec), chassis.names,
+                    chassis.position, chassis.velocity))
+
+    def _on_imu(self, msg) -> None:
+        pitch = imu_pitch(msg)
+        if not pitch.has_orientation:
+            self.gate.reject("no_orientation")
+            self.diagnostics.refresh("chassis input")
+            return
+        self._take((self.time_base.seconds(msg.header.stamp), CHASSIS_JOINTS,
+                    (0.0, pitch.psi), (0.0, pitch.psi_dot)))
+
+    def _take(self, sample: tuple) -> None:
+        """One chassis sample ``(t, names, position, velocity)``, ``t`` in the node's time
+        base."""
         admission = self.gate.check(*sample)
         t = sample[0]
         if admission.resync:  # a new timeline: the window and the tracking start afresh there

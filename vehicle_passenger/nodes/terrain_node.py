@@ -26,17 +26,17 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
-from sensor_msgs.msg import JointState
 
 from vehicle_passenger.interfaces import (CLOCK_TOPIC, GAPS_TOPIC, PASSENGER_TOPIC, ROAD_JOINTS,
                                           ROAD_TOPIC)
-from vehicle_passenger.messages import seconds_to_stamp
+from vehicle_passenger.messages import seconds_to_sec_nanosec
 from vehicle_passenger.model.roads import road_terrain
 from vehicle_passenger.monitoring import AckGate
 from vehicle_passenger.monitoring.pacing import (START_SETTLE, GraphView, Pacer, StartGate,
                                                  running_lacks, start_lacks)
-from vehicle_passenger.nodes.common import (ModelNode, run_node, topic_publisher,
+from vehicle_passenger.nodes.common import (ModelNode, StatePublisher, run_node, topic_publisher,
                                             topic_subscription)
 from vehicle_passenger.nodes.parameters import ROAD_PARAMETERS, node_parameter_names
 from vehicle_passenger.recording.cdr import serialized_stamp
@@ -64,8 +64,8 @@ class TerrainNode(ModelNode):
         #: started by itself (not by a Pipeline): waits for the graph, see _start_when_ready
         self._armed = autostart
         self.start_gate = StartGate(START_SETTLE if s["start_subscribers"] else 0.0)
-        self._road = topic_publisher(self, ROAD_TOPIC)
-        self._msg = JointState(name=list(ROAD_JOINTS))
+        self._road_out = StatePublisher(self, ROAD_TOPIC, ROAD_JOINTS)
+        self._road = self._road_out.publisher
         self._clock_out = topic_publisher(self, CLOCK_TOPIC) if s["publish_clock"] else None
         # Only the stamp of passenger/state matters here: take it serialized (no deserialisation).
         self._ack = topic_subscription(self, PASSENGER_TOPIC, self._on_ack, raw=True)
@@ -132,14 +132,11 @@ class TerrainNode(ModelNode):
             return
         times = np.asarray(indices) / self.pacer.rate
         y1, y2, dy1, dy2 = self.terrain.heights(times)
-        msg = self._msg
-        for k, t in enumerate(times.tolist()):
-            msg.position = [float(y1[k]), float(y2[k])]
-            msg.velocity = [float(dy1[k]), float(dy2[k])]
-            msg.header.stamp = seconds_to_stamp(t)
-            self._road.publish(msg)  # serialised at once: the message object can be reused
+        for t, *y in zip(times.tolist(), y1.tolist(), y2.tolist(), dy1.tolist(), dy2.tolist()):
+            sec, nanosec = seconds_to_sec_nanosec(t)
+            self._road_out.publish(sec, nanosec, y[:2], y[2:])
             if self._clock_out is not None:
-                self._clock_out.publish(ClockMsg(clock=msg.header.stamp))
+                self._clock_out.publish(ClockMsg(clock=Time(sec=sec, nanosec=nanosec)))
         self.pacer.published(indices)
         if self.pacer.finished:
             self.diagnostics.refresh("pacing")

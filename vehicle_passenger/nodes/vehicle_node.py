@@ -13,16 +13,15 @@ samples outside :data:`ROAD_ENVELOPE` or stamped beyond
 
 from __future__ import annotations
 
-import numpy as np
-from sensor_msgs.msg import JointState
-
 from vehicle_passenger.interfaces import CHASSIS_JOINTS, CHASSIS_TOPIC, ROAD_JOINTS, ROAD_TOPIC
-from vehicle_passenger.model.streaming import StreamingVehicle
+from vehicle_passenger.messages import stamp_seconds
+from vehicle_passenger.model.streaming import StreamingVehicle, all_finite
 from vehicle_passenger.monitoring import ModelHealth, SampleGate
 from vehicle_passenger.monitoring.plausibility import ROAD_ENVELOPE
 from vehicle_passenger.nodes.common import (ModelNode, StatePublisher, run_node,
                                             topic_subscription, waiting_for)
 from vehicle_passenger.nodes.parameters import CHASSIS_PARAMETERS, node_parameter_names
+from vehicle_passenger.recording.cdr import JointStateCodec
 
 
 class VehicleNode(ModelNode):
@@ -40,6 +39,7 @@ class VehicleNode(ModelNode):
                                max_gap=s["max_gap"], resync_samples=s["resync_samples"])
         self.health = ModelHealth("chassis")
         self._state = StatePublisher(self, CHASSIS_TOPIC, CHASSIS_JOINTS)
+        self._road_codec = JointStateCodec(ROAD_JOINTS)
         self._road = None
         self.diagnostics.add("input", lambda: self.gate.verdict(ROAD_TOPIC, (
             "waiting for its followed parameters" if self._road is None
@@ -50,26 +50,31 @@ class VehicleNode(ModelNode):
 
     def on_parameters_known(self) -> None:
         if self._road is None:
-            self._road = topic_subscription(self, ROAD_TOPIC, self._on_road)
+            self._road = topic_subscription(self, ROAD_TOPIC, self._on_road, raw=True)
 
-    def _on_road(self, msg: JointState) -> None:
-        y = (*msg.position, *msg.velocity)
+    def _on_road(self, data: bytes) -> None:
+        """One ``terrain/road`` message (CDR bytes)."""
+        road = self._road_codec.decode(data)
+        y = (*road.position, *road.velocity)
 
-        def step(t: float):
+        def step(t: float) -> list[float]:
             if self.vehicle is None:
                 self.vehicle = StreamingVehicle(self.params, t, y, self.initial_state)
-                return self.vehicle.state
-            state = self.vehicle.step(t, *y)
-            if not np.all(np.isfinite(state)):
-                raise FloatingPointError(f"the chassis state became non-finite: {state}")
+                return self.vehicle.state.tolist()
+            state = self.vehicle.step(t, *y).tolist()
+            if not all_finite(state):
+                raise FloatingPointError(f"the chassis state became non-finite: "
+                                         f"{self.vehicle.state}")
             self.health.success()
             return state
 
-        def publish(state) -> None:
-            x, psi, dx, dpsi = state.tolist()
-            self._state.publish(msg.header.stamp, [x, psi], [dx, dpsi])
+        def publish(state: list[float]) -> None:
+            x, psi, dx, dpsi = state
+            self._state.publish(road.sec, road.nanosec, (x, psi), (dx, dpsi))
 
-        self.take_sample(self.gate, self.health, msg, "road", step, publish, self._reset)
+        sample = (stamp_seconds(road.sec, road.nanosec), road.names, road.position,
+                  road.velocity)
+        self.take_sample(self.gate, self.health, sample, "road", step, publish, self._reset)
 
     def _reset(self) -> None:
         """The chassis starts afresh (on its steady response) at the next sample."""

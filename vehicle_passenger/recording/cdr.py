@@ -1,5 +1,7 @@
 """The little CDR (XCDR1, little-endian) this package needs beyond rclpy: the byte layout of a
-``sensor_msgs/JointState`` (to decode or encode a whole stream of them at once with numpy).
+``sensor_msgs/JointState``, to decode or encode a whole stream of them at once with numpy (the
+recordings) or one message at a time with struct (the nodes' 1 kHz streams,
+:class:`JointStateCodec`).
 
 Alignment is relative to the end of the 4-byte encapsulation header.  Padding bytes carry no
 meaning (Fast CDR leaves them uninitialised), so only the meaningful bytes are compared.
@@ -9,6 +11,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -149,3 +152,76 @@ def encode_joint_states(stamps_ns: np.ndarray, names, positions: np.ndarray,
     rows[:, layout.velocity:layout.velocity + 8 * joints] = (
         np.ascontiguousarray(velocities).view(np.uint8).reshape(n, 8 * joints))
     return rows
+
+
+class JointStateSample(NamedTuple):
+    """One JointState as the nodes take it: ``header.stamp`` (``sec``, ``nanosec``), the joint
+    names, positions and velocities."""
+
+    sec: int
+    nanosec: int
+    names: Sequence[str]
+    position: Sequence[float]
+    velocity: Sequence[float]
+
+
+class JointStateCodec:
+    """The CDR bytes of one JointState stream, message by message: ``names`` fixed, one position
+    and one velocity per joint, no effort, an empty ``frame_id`` — the layout the nodes
+    publish.  rclpy's message (de)serialisation through Python objects is most of a 1 kHz
+    node's time; struct on the known layout is a fraction of it (docs/PIPELINE.md,
+    Performance).
+
+    :meth:`encode` writes that layout (padding zeroed); :meth:`decode` reads it without building
+    a message object, and any other JointState (other names or lengths, an effort, a frame_id,
+    big-endian) through ``rclpy.serialization`` in full: every valid message is read.
+    """
+
+    def __init__(self, names: Sequence[str]):
+        from rclpy.serialization import serialize_message
+        from sensor_msgs.msg import JointState
+
+        self.names = tuple(names)
+        n = len(self.names)
+        template = serialize_message(JointState(name=list(self.names), position=[0.0] * n,
+                                                velocity=[0.0] * n))
+        layout = joint_state_layout(template)
+        clean = bytearray(layout.size)
+        clean[:4] = template[:4]
+        for a, b in layout.checked:
+            clean[a:b] = template[a:b]
+        self._template = bytes(clean)
+        #: the bytes with meaning besides the stamp and the numbers (lengths, names), by span
+        self._fixed = tuple((a, b, self._template[a:b]) for a, b in layout.checked)
+        self._size = layout.size
+        self._stamp = struct.Struct("<iI")
+        self._numbers = struct.Struct(f"<{n}d")
+        self._position, self._velocity = layout.position, layout.velocity
+
+    def encode(self, sec: int, nanosec: int, position: Sequence[float],
+               velocity: Sequence[float]) -> bytes:
+        """The message stamped ``sec``, ``nanosec`` with ``position``, ``velocity`` (one value
+        per joint each)."""
+        data = bytearray(self._template)
+        self._stamp.pack_into(data, STAMP_OFFSET, sec, nanosec)
+        self._numbers.pack_into(data, self._position, *position)
+        self._numbers.pack_into(data, self._velocity, *velocity)
+        return bytes(data)
+
+    def decode(self, data: bytes) -> JointStateSample:
+        """The sample of the JointState ``data`` (CDR bytes, as a raw subscription gets them)."""
+        if len(data) >= self._size and data[:2] == ENCAPSULATION_LE:
+            for a, b, fixed in self._fixed:
+                if data[a:b] != fixed:
+                    break
+            else:
+                sec, nanosec = self._stamp.unpack_from(data, STAMP_OFFSET)
+                return JointStateSample(sec, nanosec, self.names,
+                                        self._numbers.unpack_from(data, self._position),
+                                        self._numbers.unpack_from(data, self._velocity))
+        from rclpy.serialization import deserialize_message
+        from sensor_msgs.msg import JointState
+
+        msg = deserialize_message(data, JointState)
+        return JointStateSample(msg.header.stamp.sec, msg.header.stamp.nanosec, msg.name,
+                                msg.position, msg.velocity)
