@@ -24,14 +24,12 @@ import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from scipy.optimize import brentq
-
-from .continuation import continue_branch, test_functions
+from .continuation import continue_branch
 from .excitation import Excitation
 from .parameters import ParameterError, Parameters
 from .passenger import Passenger
 from .periodic import Period1Orbit, find_period1_orbits, solve_period1
-from .sequences import PERIOD1, make_orbit, newton_sequence
+from .sequences import PERIOD1, make_orbit
 from .signals import Signal, constant, harmonic
 from .simulate import Model
 
@@ -205,6 +203,11 @@ def update_margin(params: Parameters, excitation: Excitation, orbit: Period1Orbi
     else (no previous margin, a grazing, a failed Newton, a bracket not found, an unstable check)
     falls back to the full continuation of :func:`stability_margin`.
     """
+    from scipy.optimize import brentq
+
+    from .continuation import test_functions
+    from .sequences import newton_sequence
+
     cold = lambda: stability_margin(params, excitation, orbit, max_growth=max_growth,  # noqa: E731
                                     step=step)
     if (orbit is None or not orbit.is_stable or previous is None or previous.margin is None

@@ -28,6 +28,10 @@ import dataclasses
 import math
 from collections import deque
 
+# At start, not in the first warm margin update (model.forced.update_margin imports it when
+# first needed, so the other nodes never load it): imported there, it held up the chassis
+# samples for about 130 ms.
+import scipy.optimize  # noqa: F401
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
