@@ -59,6 +59,9 @@ REFUSED = [
                                            .encode()}, "a parameter name must be a plain name"),
     (["period1", "--params", "/dev/zero"], {}, "larger than"),
     (["simulate", "--theta-dot0", "1e308"], {}, "theta_dot0: must lie in [-1000, 1000]"),
+    # the same limit for the pipeline's passenger (a node parameter): refused before the graph
+    (["run", "--theta-dot0", "1e308"], {}, "theta_dot0: must be <= 1000 rad/s"),
+    (["run", "--theta-dot0", "-1001"], {}, "theta_dot0: must be >= -1000 rad/s"),
     (["simulate", "--csv", "adir"], {}, "adir: is a directory"),
     (["simulate", "--csv", "missing/x.csv"], {}, "the folder 'missing' does not exist"),
     (["simulate", "--csv", "existing.txt"], {}, "already exists (a file); pass --force"),

@@ -18,6 +18,7 @@ from vehicle_passenger.model.parameters import (PARAMETER_NAMES, SPECS_BY_NAME, 
                                                 parameter_table_markdown)
 from vehicle_passenger.monitoring import DEFAULT_GAP_FACTOR
 from vehicle_passenger.model.roads import ROAD_CLASSES, ROADS
+from vehicle_passenger.model.simulate import MAX_SPEED
 from vehicle_passenger.monitoring.plausibility import DEFAULT_MAX_GAP, DEFAULT_RESYNC_SAMPLES
 from vehicle_passenger.monitoring.vehicle_monitor import MonitorSettings
 from vehicle_passenger.recording.writer import DEFAULT_CHUNK_INTERVAL, DEFAULT_CHUNK_SIZE
@@ -137,7 +138,7 @@ NODE_PARAMETER_SPECS: tuple[NodeParameterSpec, ...] = (
        "initial relative angle Θ(t0) of the passenger (between the walls; 0 = upright)",
        ("passenger_node",), read_only=True),
     _N("theta_dot0", "double", 0.0, "rad/s", "initial relative angular velocity Θ̇(t0)",
-       ("passenger_node",), read_only=True),
+       ("passenger_node",), -MAX_SPEED, MAX_SPEED, read_only=True),
     _N("gap_factor", "double", DEFAULT_GAP_FACTOR, "–",
        "an interval between two samples longer than gap_factor × the stream's nominal (first) "
        "interval counts as a gap (the input of vehicle_node, passenger_node and stability_node; every sample "
