@@ -15,8 +15,7 @@ from vehicle_passenger.model.simulate import Impact, simulate
 from vehicle_passenger.monitoring import (ACK_REJECTIONS, ERROR, IMPACT_REJECTIONS, OK, WARN,
                                           AckGate, ImpactGate, ImpactPeaks, OrbitMonitor,
                                           SampleGate, impact_limit_verdict, impact_phase,
-                                          stability_verdict, stable_orbit, wrap_angle)
-from vehicle_passenger.monitoring.prediction import OrbitPrediction
+                                          wrap_angle)
 
 NAMES = ("a", "b")
 
@@ -97,43 +96,6 @@ def test_impact_limit_verdict_takes_any_iterable():
     assert impact_limit_verdict(iter(()), 5.0, 100.0)[:2] == (OK, "no impacts yet")
 
 
-def test_orbit_prediction_warm_after_a_cold_start():
-    """The first computation is cold (every period-1 orbit); a small change re-solves the known
-    orbits from their old values (warm) and finds the same stable orbit a cold search finds."""
-    prediction = OrbitPrediction()
-    assert (prediction.computed, prediction.last.kind, prediction.stable) == (0, "none", None)
-    assert prediction.update(make_parameters(amplitude=0.40)).kind == "cold"
-    assert prediction.stable is not None
-    changed = make_parameters(amplitude=0.41)
-    warm = prediction.update(changed)
-    assert warm.kind == "warm" and prediction.computed == 2
-    assert list(prediction.compute_times) == [prediction.compute_times[0], warm.seconds]
-    cold = stable_orbit(find_period1_orbits(changed))
-    assert prediction.stable.phase_i == pytest.approx(cold.phase_i, abs=1e-9)
-    assert prediction.stable.velocity_i == pytest.approx(cold.velocity_i, abs=1e-9)
-    settings = {"settle_time": 5.0, "orbit_window": 3, "phase_tolerance": 0.1,
-                "velocity_tolerance": 0.2}
-    monitor = prediction.monitor(changed, settings, 12.0)
-    assert (monitor.t_start, monitor.now, monitor.window) == (12.0, 12.0, 3)
-    assert monitor.predicted_phase == prediction.stable.phase_i
-    assert monitor.omega == changed.omega
-
-
-def test_orbit_prediction_cold_again_when_no_stable_orbit_survives():
-    """Known orbits that are all unstable: the warm start keeps them and a cold search adds the
-    stable one ("warm+cold"); past the last period-1 orbit (A = 0.6) nothing stable is found."""
-    params = make_parameters(amplitude=0.40)
-    prediction = OrbitPrediction()
-    prediction.update(params)
-    unstable = [o for o in prediction.orbits if not o.is_stable]
-    assert unstable and len(unstable) < len(prediction.orbits)
-    prediction.orbits = unstable  # as if the stable one had been lost
-    assert prediction.update(params).kind == "warm+cold"
-    assert prediction.stable is not None and len(prediction.orbits) == len(unstable) + 1
-    assert prediction.update(make_parameters(amplitude=0.6)).kind == "warm+cold"
-    assert prediction.stable is None
-
-
 def test_gate_verdicts_ok_and_gap_only():
     gate = SampleGate(NAMES)
     for k in range(5):
@@ -158,6 +120,12 @@ def test_impact_limits():
     assert level == ERROR and "150 J" in message and "front wall" in message
 
 
+def _stable(orbits):
+    """The stable one of the period-1 orbits (the paper's parameters have one)."""
+    (orbit,) = [o for o in orbits if o.is_stable]
+    return orbit
+
+
 class _Orbit:
     def __init__(self, eigenvalues, stable=True, periods=1):
         self.eigenvalues = eigenvalues
@@ -167,25 +135,6 @@ class _Orbit:
         self.classification = "test"
         self.velocity_i = -5.0
         self.phase_i = 1.0
-
-
-@pytest.mark.parametrize("eigenvalues, name", [
-    ((complex(-0.95), complex(0.2)), "period-doubling"),
-    ((complex(0.97), complex(0.2)), "saddle-node"),
-    ((complex(0.0, 0.95), complex(0.0, -0.95)), "Neimark-Sacker"),
-])
-def test_bifurcation_named(eigenvalues, name):
-    level, message, values = stability_verdict([_Orbit(eigenvalues)], margin=0.1)
-    assert level == WARN and name in message
-
-
-def test_no_stable_orbit_is_an_error():
-    level, message, _ = stability_verdict([_Orbit((complex(-1.4), complex(0.3)), False)], 0.1)
-    assert level == ERROR and "irregular (period-2 or chaotic)" in message
-    assert stability_verdict([], 0.1)[0] == ERROR
-    far = _Orbit((complex(0.0, 0.6), complex(0.0, -0.6)))
-    assert stability_verdict([far], 0.1)[0] == OK
-    assert stable_orbit([_Orbit((0j, 0j), False), far]) is far
 
 
 def test_wrap_and_phase():
@@ -203,7 +152,7 @@ def _monitor(orbit, omega, **kw):
 def test_simulated_impacts_follow_the_predicted_stable_orbit():
     """Independent route: the event-driven simulation settles on the orbit of Eq. (32)."""
     params = make_parameters(amplitude=0.4)
-    orbit = stable_orbit(find_period1_orbits(params))
+    orbit = _stable(find_period1_orbits(params))
     monitor = _monitor(orbit, params.omega, settle_time=30.0, window=4)
     for impact in simulate(params, 0.0, 0.0, 0.0, 60.0).impacts:
         monitor.add(impact.time, impact.wall, impact.velocity_after)
@@ -318,7 +267,7 @@ def test_orbit_monitor_memory_does_not_grow_with_the_run():
     """The monitor keeps only the front-wall impacts of its window (it used to keep up to 4096,
     i.e. grow for 4096 orbit periods); the verdicts are those of a monitor that keeps all."""
     params = make_parameters(amplitude=0.4)
-    orbit = stable_orbit(find_period1_orbits(params))
+    orbit = _stable(find_period1_orbits(params))
     impacts = simulate(params, 0.0, 0.0, 0.0, 600.0).impacts  # ~600 front-wall impacts
     monitor = _monitor(orbit, params.omega, settle_time=30.0, window=4)
     keep_all = _monitor(orbit, params.omega, settle_time=30.0, window=4,
@@ -400,7 +349,7 @@ def test_monitor_flags_missing_front_wall_impacts():
     the stream) the window holds one where the orbit has four — WARN; four periods later the
     window is full again — OK.  (Only an empty window used to be flagged.)"""
     params = make_parameters(amplitude=0.4)
-    orbit = stable_orbit(find_period1_orbits(params))
+    orbit = _stable(find_period1_orbits(params))
     monitor = _monitor(orbit, params.omega, settle_time=30.0, window=4)
     impacts = simulate(params, 0.0, 0.0, 0.0, 80.0).impacts
     for impact in impacts:
@@ -426,7 +375,7 @@ def test_monitoring_pacing_and_interfaces_need_no_ros():
 
     code = ("import sys\n"
             "import vehicle_passenger.interfaces, vehicle_passenger.monitoring\n"
-            "import vehicle_passenger.monitoring.prediction, vehicle_passenger.monitoring.pacing\n"
+            "import vehicle_passenger.monitoring.vehicle_monitor, vehicle_passenger.monitoring.pacing\n"
             "ros = sorted(m for m in sys.modules if m.split('.')[0] in "
             "('rclpy', 'sensor_msgs', 'geometry_msgs', 'std_msgs', 'diagnostic_msgs'))\n"
             "print(ros)\n")

@@ -9,9 +9,8 @@ Pure Python (no rclpy): the nodes feed these objects with numbers and publish th
 * :mod:`.gates` — :class:`SampleGate`, :class:`ImpactGate`, :class:`AckGate`, :class:`Admission`
 * :mod:`.plausibility` — the input envelopes, the impact law check, :class:`Resynchroniser`
 * :mod:`.health` — :class:`ModelHealth` (restart or fail when a node's model fails)
-* :mod:`.verdicts` — impact limits, :class:`ImpactPeaks`, stability of the period-1 orbits
+* :mod:`.verdicts` — impact limits, :class:`ImpactPeaks`, the words for each loss of stability
 * :mod:`.orbit` — :class:`OrbitMonitor`
-* :mod:`.prediction` — :class:`OrbitPrediction` (the orbits kept up to date, warm/cold)
 * :mod:`.pacing` — :class:`Pacer` (the terrain's schedule and back-pressure window)
 * :mod:`.vehicle_monitor` — :class:`VehicleMonitor` (a measured chassis pitch: the excitation
   identified, its period-1 orbits and stability margin, verdicts)
@@ -28,8 +27,7 @@ from vehicle_passenger.monitoring.levels import (ERROR, LEVEL_NAMES, OK, STALE, 
 from vehicle_passenger.monitoring.orbit import (MAX_RECENT, OrbitMonitor, impact_phase,
                                                 wrap_angle)
 from vehicle_passenger.monitoring.verdicts import (BIFURCATION_WORDS, ImpactPeaks,
-                                                   impact_limit_verdict, stability_verdict,
-                                                   stable_orbit)
+                                                   impact_limit_verdict)
 
 __all__ = [
     "ACK_REJECTIONS", "BIFURCATION_WORDS", "DEFAULT_GAP_FACTOR", "ERROR", "GAP",
@@ -37,5 +35,5 @@ __all__ = [
     "WARN", "AckGate", "Admission", "Gap", "GapDetector", "ImpactGate", "ImpactPeaks",
     "ModelHealth", "OrbitMonitor",
     "SampleGate", "StreamGaps", "Verdict", "impact_limit_verdict", "impact_phase", "level_name",
-    "missing_samples", "stability_verdict", "stable_orbit", "wrap_angle",
+    "missing_samples", "wrap_angle",
 ]

@@ -1,13 +1,13 @@
-"""Verdicts on impacts and on the predicted orbits: impact limits (ERROR above a velocity or
-energy limit) and the stability of the period-1 motion (ERROR: none stable; WARN: near a
-bifurcation).  Pure Python (no rclpy)."""
+"""Verdicts on impacts: impact limits (ERROR above a velocity or energy limit), the peaks they
+are judged by, and the words for each loss of stability (the vehicle monitor's stability
+verdict, :mod:`.vehicle_monitor`, names the loss with them).  Pure Python (no rclpy)."""
 
 from __future__ import annotations
 
-from typing import Any, Iterable, Sequence
+from typing import Any, Iterable
 
 from vehicle_passenger.interfaces import wall_text
-from vehicle_passenger.monitoring.levels import ERROR, OK, WARN, Verdict
+from vehicle_passenger.monitoring.levels import ERROR, OK, Verdict
 
 def impact_limit_verdict(impacts: Iterable[Any], velocity_limit: float, energy_limit: float
                          ) -> Verdict:
@@ -71,51 +71,3 @@ BIFURCATION_WORDS = {
                        "the impact timing can start to drift (quasi-periodic, irregular "
                        "impacts)"),
 }
-
-
-def stable_orbit(orbits: Sequence[Any]) -> Any | None:
-    """The stable period-1 orbit the monitor follows: the stable one with the fewest forcing
-    periods N (then the least impact energy), or ``None``."""
-    stable = [o for o in orbits if o.is_stable]
-    if not stable:
-        return None
-    return min(stable, key=lambda o: (o.periods, sum(o.impact_energy)))
-
-
-def stability_verdict(orbits: Sequence[Any], margin: float, proximity=None) -> Verdict:
-    """ERROR if no stable period-1 orbit exists; WARN if the stable orbit's eigenvalues are
-    within ``margin`` of a bifurcation (naming which); else OK.
-
-    ``proximity(eigenvalues) -> {"period_doubling": d, "saddle_node": d, "neimark_sacker": d}``
-    (default :func:`vehicle_passenger.model.periodic.bifurcation_proximity`).
-    """
-    if proximity is None:
-        from vehicle_passenger.model.periodic import bifurcation_proximity as proximity
-    values: dict[str, Any] = {"orbits": len(orbits),
-                              "unstable_orbits": sum(1 for o in orbits if not o.is_stable),
-                              "margin": margin}
-    orbit = stable_orbit(orbits)
-    if orbit is None:
-        if orbits:
-            values["classifications"] = ", ".join(o.classification for o in orbits)
-            return (ERROR, "no stable period-1 impact motion (the period-1 orbits are "
-                           f"{values['classifications']}): the passenger's impacts will be "
-                           "irregular (period-2 or chaotic)", values)
-        return (ERROR, "no period-1 impact motion exists for these parameters: the passenger's "
-                       "impacts will be irregular (period-2 or chaotic) or it does not reach "
-                       "both walls", values)
-    distances = proximity(orbit.eigenvalues)
-    values.update({"classification": orbit.classification, "periods": orbit.periods,
-                   "velocity_i": orbit.velocity_i, "phase_i": orbit.phase_i})
-    for k, lam in enumerate(orbit.eigenvalues):
-        values[f"eigenvalue_{k + 1}"] = f"{complex(lam).real:.6g}{complex(lam).imag:+.6g}i"
-    values.update({f"distance_{name}": d for name, d in distances.items()})
-    near = sorted((d, name) for name, d in distances.items() if d < margin)
-    if near:
-        d, name = near[0]
-        what, meaning = BIFURCATION_WORDS[name]
-        return (WARN, f"the stable period-1 impact motion ({orbit.classification}) is close to "
-                      f"{what}, distance {d:.3g} < {margin:g}: {meaning}", values)
-    return (OK, f"stable period-1 impact motion ({orbit.classification}): the passenger hits "
-                f"the front and the rear wall once every {orbit.periods} road period(s), "
-                f"regularly", values)
