@@ -34,6 +34,8 @@ def _folder(tmp: Path) -> Path:
 
 # -------------------------------------------------------------------------- the cases
 
+STUDY = b"cases: [{amplitude: 0.4}]\n"
+
 REFUSED = [
     # (arguments, files to create first {name: bytes}, a fragment of the one error line)
     (["simulate", "--set", "amplitude=1e200"], {}, "amplitude: must be <= 2 m"),
@@ -68,6 +70,15 @@ REFUSED = [
     (["simulate", "--csv", "link.csv", "--duration", "1"], {}, "already exists (a symlink)"),
     (["simulate", "--sample-rate", "1e9", "--csv", "f.csv"], {}, "more than the cap"),
     (["reproduce", "fig2", "--out", "existing.txt"], {}, "existing.txt: is not a folder"),
+    # a study's outputs follow the same rules, checked before the (long) study runs
+    (["study", "s.yaml", "--out", "existing.txt"], {"s.yaml": STUDY},
+     "already exists (a file); pass --force"),
+    (["study", "s.yaml", "--plot", "link.csv"], {"s.yaml": STUDY}, "already exists (a symlink)"),
+    (["study", "s.yaml", "--out", "s.yaml", "--force"], {"s.yaml": STUDY}, "s.yaml"),
+    (["study", "s.yaml", "--out", "missing/c.parquet"], {"s.yaml": STUDY},
+     "the folder 'missing' does not exist"),
+    (["study", "s.yaml", "--out", "c.parquet", "--plot", "c.parquet"], {"s.yaml": STUDY},
+     "is also the --out file"),
     (["simulate", "--t0", "1e300"], {}, "t0: the simulation must stay within"),
     (["simulate", "--duration", "1e9"], {}, "--duration: must be <= 100000 s"),
     (["sweep", "--param", "amplitude", "--start", "0.1", "--stop", "0.2", "--num",

@@ -198,6 +198,12 @@ def test_summary_and_plot(paper_imu_bag, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "WARN" in text and "period-doubling" in text  # 0.14 < 0.2
     assert (tmp_path / "o" / "monitor.png").stat().st_size > 10_000
+    # --out names a folder: a file there is refused before the work, one line, exit 2
+    (tmp_path / "file").write_text("keep me\n")
+    assert main(["monitor", str(path), "--out", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is not a folder" in err
+    assert (tmp_path / "file").read_text() == "keep me\n"
 
 
 def test_vehicle_state_log(tmp_path):

@@ -161,6 +161,16 @@ def open_exclusive(path: str | Path, *, force: bool = False,
     return io.open(_create(path), "wb", closefd=True)
 
 
+def save_figure(fig, path: str | Path, *, force: bool = False,
+                inputs: Iterable[str | Path] = (), dpi: float = 100) -> Path:
+    """Write a matplotlib figure to ``path`` by :func:`create_output` (its format from the
+    suffix, PNG without one)."""
+    path = Path(path)
+    with create_output(path, force=force, inputs=inputs) as stream:
+        fig.savefig(stream, format=path.suffix.lstrip(".").lower() or "png", dpi=dpi)
+    return path
+
+
 def prepare_output_folder(folder: str | Path) -> Path:
     """A folder the command writes its own files into (``analyze --out``, ``reproduce --out``):
     created if missing (with its parents); refused if it is a file."""

@@ -25,16 +25,18 @@ from pathlib import Path
 
 import numpy as np
 
+from vehicle_passenger.interfaces import CHASSIS_TOPIC, IMU_TOPIC, TOPICS_BY_NAME
 from vehicle_passenger.model.excitation import (orientation_missing, quaternion_pitch,
                                                 relative_seconds)
 from vehicle_passenger.model.parameters import ParameterError, Parameters
 from vehicle_passenger.model.streaming import SampleError, StreamingPassenger
 from vehicle_passenger.monitoring.vehicle_monitor import (MonitorSettings, MonitorUpdate,
                                                           VehicleMonitor)
+from vehicle_passenger.outputs import save_figure
 
-IMU_TYPE = "sensor_msgs/msg/Imu"
-STATE_TOPIC = "vehicle/state"
-STATE_TYPE = "sensor_msgs/msg/JointState"
+IMU_TYPE = TOPICS_BY_NAME[IMU_TOPIC].type
+STATE_TOPIC = CHASSIS_TOPIC
+STATE_TYPE = TOPICS_BY_NAME[CHASSIS_TOPIC].type
 
 
 @dataclass(frozen=True)
@@ -280,5 +282,6 @@ def plot_report(report: MonitorReport, settings: MonitorSettings, path: Path) ->
     ax.set_xlabel(f"time after stamp {log.reference:.3f} s (s)")
     ax.legend(loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    # the command's own file in its output folder: replaced on every run (outputs.py)
+    save_figure(fig, path, force=True, dpi=110)
     plt.close(fig)

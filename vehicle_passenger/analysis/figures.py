@@ -34,6 +34,7 @@ from vehicle_passenger.model.parameters import Parameters  # noqa: E402
 from vehicle_passenger.model.sequences import (PeriodicOrbit, orbit_from_simulation,  # noqa: E402
                                                solve_sequence)
 from vehicle_passenger.model.simulate import Model, simulate  # noqa: E402
+from vehicle_passenger.outputs import create_output, save_figure  # noqa: E402
 
 LABELS = {"amplitude": "A (m)", "seat_damping": "C3 (N m s/rad)", "speed": "v (m/s)"}
 STYLE = {"saddle_node": ("tab:red", "SN"), "period_doubling": ("tab:purple", "PD"),
@@ -54,7 +55,8 @@ def _label(name: str) -> str:
 
 
 def _write_csv(path: Path, header: Sequence[str], rows) -> None:
-    with open(path, "w", newline="") as fh:
+    # the command's own file in its --out folder: replaced on every run (outputs.py)
+    with create_output(path, force=True, text=True) as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
         for row in rows:
@@ -243,7 +245,7 @@ def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
                  "period-2 (1-2-1-2), green: other sequences; grey dots: simulation",
                  fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, force=True, dpi=110)
     plt.close(fig)
 
 
@@ -409,7 +411,7 @@ def fig5(params: Parameters, out_dir, *, n_amplitude: int = 201, n_damping: int 
     fig.suptitle("Fig. 5: stability conditions of the period-1 impact motion", fontsize=10)
     fig.tight_layout()
     png, csv_path = out_dir / "fig5.png", out_dir / "fig5.csv"
-    fig.savefig(png, dpi=100)
+    save_figure(fig, png, force=True, dpi=100)
     plt.close(fig)
     _write_csv(csv_path, ["panel", "seat_damping", "amplitude",
                           "code(0 none,1 unstable,2 stable node,3 stable focus)"], rows)
@@ -471,7 +473,7 @@ def _phase_planes(name, params, amplitudes, title, out_dir):
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
-    fig.savefig(png, dpi=100)
+    save_figure(fig, png, force=True, dpi=100)
     plt.close(fig)
     _write_csv(csv_path, ["amplitude", "time", "theta", "theta_dot"], rows)
     return FigureResult(name, png, csv_path, summary)
@@ -511,7 +513,7 @@ def _time_history(name, params, amplitude, out_dir, number):
                  fontsize=10)
     fig.tight_layout()
     png, csv_path = out_dir / f"{name}.png", out_dir / f"{name}.csv"
-    fig.savefig(png, dpi=100)
+    save_figure(fig, png, force=True, dpi=100)
     plt.close(fig)
     _write_csv(csv_path, ["time", "theta", "theta_dot"],
                ([float(t), float(x), float(y)] for t, x, y in zip(times, theta, theta_dot)))

@@ -24,7 +24,7 @@ from vehicle_passenger.interfaces import WALL_FRAMES
 from vehicle_passenger.model.parameters import Parameters
 from vehicle_passenger.model.passenger import FRONT_WALL, REAR_WALL
 from vehicle_passenger.monitoring import LEVEL_NAMES, level_name
-from vehicle_passenger.outputs import create_output, prepare_output_folder
+from vehicle_passenger.outputs import create_output, prepare_output_folder, save_figure
 from vehicle_passenger.recording.reader import SAMPLE_STREAMS, Recording
 
 WALL_COLOURS = {WALL_FRAMES[FRONT_WALL]: "tab:red", WALL_FRAMES[REAR_WALL]: "tab:blue"}
@@ -296,8 +296,7 @@ def unreadable(rec: Recording) -> str | None:
 def _save(fig, path: Path, source: Path) -> None:
     """One plot of the command's own into its output folder: replaced atomically, never
     through a symlink, never onto the recording itself (:mod:`vehicle_passenger.outputs`)."""
-    with create_output(path, force=True, inputs=[source]) as stream:
-        fig.savefig(stream, format="png", dpi=110)
+    save_figure(fig, path, force=True, inputs=[source], dpi=110)
 
 
 def analyze(rec: Recording, params: Parameters, out_dir: str | Path,

@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from vehicle_passenger.commands import parameters_from_args, print_json
+from vehicle_passenger.outputs import prepare_output_folder
 
 help = "monitor a recorded vehicle (IMU or vehicle/state): excitation, period-1 stability, margin"
 
@@ -62,18 +63,27 @@ def run(args) -> int:
         print(f"vehicle-passenger monitor: error: cannot read {path}: {exc.strerror or exc}",
               file=sys.stderr)
         return 2
+    out = None if args.json else (Path(args.out) if args.out
+                                  else path.with_name(f"{path.stem}_monitor"))
+    if out is not None and not _writable(out, lambda: prepare_output_folder(out)):
+        return 2  # (before the work: a folder that cannot be made fails at once)
     report = monitor_log(log, params, settings)
-    if args.json:
+    if out is None:
         print_json(report.as_dict())
         return 0
     print(summary_text(report, settings))
-    out = Path(args.out) if args.out else path.with_name(f"{path.stem}_monitor")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        plot_report(report, settings, out / "monitor.png")
-    except OSError as exc:
-        print(f"vehicle-passenger monitor: error: cannot write to {out}: "
-              f"{exc.strerror or exc}", file=sys.stderr)
+    if not _writable(out, lambda: plot_report(report, settings, out / "monitor.png")):
         return 2
     print(f"plot: {out / 'monitor.png'}")
     return 0
+
+
+def _writable(out: Path, write) -> bool:
+    """Run ``write()``; an OSError is one line on stderr (False)."""
+    try:
+        write()
+    except OSError as exc:
+        print(f"vehicle-passenger monitor: error: cannot write to {out}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return False
+    return True

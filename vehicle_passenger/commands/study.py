@@ -8,9 +8,11 @@ cases done."""
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from vehicle_passenger.commands import print_json
 from vehicle_passenger.model.parameters import ParameterError, parse_assignment
+from vehicle_passenger.outputs import OutputError, check_output
 
 help = "run a study (cases, grid, population) on a Dask cluster"
 
@@ -25,6 +27,8 @@ def add_arguments(parser) -> None:
                         help="plot the stability map over the first two grid parameters and "
                              "the share of the cases in each class")
     parser.add_argument("--json", action="store_true", help="print one JSON document")
+    parser.add_argument("--force", action="store_true",
+                        help="replace an existing --out or --plot file")
 
 
 def run(args) -> int:
@@ -34,6 +38,12 @@ def run(args) -> int:
         raise ParameterError([("--workers", f"must be >= 1, got {args.workers}")])
     overrides = dict(parse_assignment(text) for text in args.assignments)
     study = read_study(args.study, params_file=args.params, overrides=overrides)
+    # The outputs before the work (outputs.py): a study can take hours.
+    outputs = [path for path in (args.out, args.plot) if path]
+    if len(outputs) == 2 and Path(args.out).absolute() == Path(args.plot).absolute():
+        raise OutputError(args.plot, "is also the --out file")
+    for path in outputs:
+        check_output(path, force=args.force, inputs=[args.study])
     from vehicle_passenger.study.engine import EngineError, open_engine, run_study
     from vehicle_passenger.study.output import summary_text, write_parquet
 
@@ -44,10 +54,10 @@ def run(args) -> int:
     with engine:
         result = run_study(study, engine, progress=True)
     if args.out:
-        write_parquet(result, study.text, args.out)
+        write_parquet(result, study.text, args.out, force=args.force, inputs=[args.study])
     if args.plot:
         from vehicle_passenger.study.plot import plot_study
-        plot_study(result, study, args.plot)
+        plot_study(result, study, args.plot, force=args.force, inputs=[args.study])
     if args.json:
         print_json(result.as_dict())
     else:

@@ -6,7 +6,9 @@ from __future__ import annotations
 import json
 from collections import Counter
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable
+
+from vehicle_passenger.outputs import create_output
 
 from .compute import STABILITY_CLASSES, CaseResult
 from .engine import StudyResult
@@ -40,8 +42,11 @@ def flat_row(case: CaseResult) -> dict[str, Any]:
     return row
 
 
-def write_parquet(result: StudyResult, study_text: str, path: str | Path) -> Path:
-    """One row per case (missing orbits are nulls), the study file in the metadata."""
+def write_parquet(result: StudyResult, study_text: str, path: str | Path, *,
+                  force: bool = False, inputs: Iterable[str | Path] = ()) -> Path:
+    """One row per case (missing orbits are nulls), the study file in the metadata; written by
+    :func:`vehicle_passenger.outputs.create_output` (no existing file replaced without
+    ``force``, no symlink followed, not onto one of ``inputs``, complete or not at all)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -58,10 +63,8 @@ def write_parquet(result: StudyResult, study_text: str, path: str | Path) -> Pat
     table = table.replace_schema_metadata({META_STUDY: study_text.encode(),
                                            META_RUN: json.dumps(run).encode()})
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    pq.write_table(table, tmp)
-    tmp.replace(path)  # a reader never sees half a file
+    with create_output(path, force=force, inputs=inputs) as stream:
+        pq.write_table(table, stream)
     return path
 
 

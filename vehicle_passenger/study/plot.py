@@ -5,8 +5,11 @@ point's cases with a stable period-1 orbit) and the share of all cases in each c
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Iterable
 
 import numpy as np
+
+from vehicle_passenger.outputs import save_figure
 
 from .compute import STABILITY_CLASSES
 from .engine import StudyResult
@@ -58,7 +61,8 @@ def population_groups(result: StudyResult, study: Study) -> list[tuple[str, dict
             for v in values]
 
 
-def plot_study(result: StudyResult, study: Study, path: str | Path) -> Path:
+def plot_study(result: StudyResult, study: Study, path: str | Path, *, force: bool = False,
+               inputs: Iterable[str | Path] = ()) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -100,7 +104,6 @@ def plot_study(result: StudyResult, study: Study, path: str | Path) -> Path:
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.set_title(f"{len(result.cases)} cases by period-1 class", loc="left", fontsize=9)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, force=force, inputs=inputs, dpi=100)
     plt.close(fig)
-    return path
+    return Path(path)
