@@ -122,7 +122,6 @@ class StatePublisher:
     per sample)."""
 
     def __init__(self, node: Node, topic: str, joints: tuple[str, ...]):
-        assert TOPICS_BY_NAME[topic].type == "sensor_msgs/msg/JointState", topic
         self.publisher = topic_publisher(node, topic)
         self.codec = JointStateCodec(joints)
 
