@@ -493,6 +493,12 @@ def _bad_impacts(good) -> list[tuple[str, bytes]]:
     ]
 
 
+def _stable(orbits):
+    """The stable one of the period-1 orbits (the paper's parameters have one)."""
+    (orbit,) = [o for o in orbits if o.is_stable]
+    return orbit
+
+
 def _prime_with_chassis(node, params, start: float, end: float) -> None:
     """vehicle/state samples of the paper's steady chassis pitch (the road model's ψ, ψ̇) at
     1 kHz over [start, end] s, given to the node's chassis callback in-process, then the
@@ -544,8 +550,7 @@ def test_stability_node_survives_a_gap_garbage_impacts_and_bad_parameters(ros_co
     recomputes the orbits."""
     from std_msgs.msg import Float64MultiArray
 
-    from vehicle_passenger.monitoring import (IMPACT_REJECTIONS, OK, ImpactPeaks,
-                                                    stable_orbit)
+    from vehicle_passenger.monitoring import IMPACT_REJECTIONS, OK, ImpactPeaks
     from vehicle_passenger.model.periodic import find_period1_orbits
     from vehicle_passenger.model.simulate import Impact, simulate
     from ros_helpers import IMPACT_QOS, LATCHED_QOS
@@ -574,7 +579,7 @@ def test_stability_node_survives_a_gap_garbage_impacts_and_bad_parameters(ros_co
         assert node.latest.orbits.cold and len(h.feeder.received) == 1
         orbits = h.feeder.outputs()[0]
         s = {n: NODE_SPECS_BY_NAME[n].default for n in ("velocity_limit", "energy_limit")}
-        orbit = stable_orbit(find_period1_orbits(params))
+        orbit = _stable(find_period1_orbits(params))
         reference = _tracked_reference(node, orbit)(FIRST_UPDATE)
         peaks = ImpactPeaks()
 
@@ -667,7 +672,7 @@ def test_stability_node_rejects_implausible_impacts_and_resynchronises(ros_conte
     from ros_helpers import IMPACT_QOS, LATCHED_QOS
     from vehicle_passenger.model.periodic import find_period1_orbits
     from vehicle_passenger.model.simulate import Impact, simulate
-    from vehicle_passenger.monitoring import ImpactPeaks, stable_orbit
+    from vehicle_passenger.monitoring import ImpactPeaks
     from vehicle_passenger.nodes.stability_node import StabilityNode
 
     params = make_parameters()
@@ -677,7 +682,7 @@ def test_stability_node_rejects_implausible_impacts_and_resynchronises(ros_conte
     h = Harness(ros_context, node, interfaces.IMPACTS_TOPIC, interfaces.ORBITS_TOPIC,
                 gate=node.impact_gate, output=node._orbits, out_type=Vector3Stamped,
                 in_type=Float64MultiArray, out_qos=IMPACT_QOS, in_qos=LATCHED_QOS)
-    orbit = stable_orbit(find_period1_orbits(params))
+    orbit = _stable(find_period1_orbits(params))
     peaks = ImpactPeaks()
     _prime_with_chassis(node, params, 0.0, FIRST_UPDATE)
     reference_monitor = _tracked_reference(node, orbit)

@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -32,18 +33,34 @@ def _finish(proc: subprocess.Popen, timeout: float) -> tuple[str, str]:
 
 
 def test_a_model_that_cannot_proceed_ends_the_run_with_the_reason(ros_context):
-    """theta_dot0 = 1e308 is finite and accepted as a node parameter, but the passenger's model
-    refuses it at the first sample (beyond its initial-speed limit): ERROR on /diagnostics, the
-    run ends (bounded) with exit status 1 and the reason."""
-    proc = _run(ros_context, "--duration", "1", "--theta-dot0", "1e308")
+    """The passenger's model fails at its first step (a fault injected into the command,
+    ``model_failure_child.py``): ERROR on /diagnostics, the run ends (bounded) with exit status
+    1 and the reason."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
+               PYTHONPATH=os.pathsep.join([str(Path(__file__).parent),
+                                           os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name("model_failure_child.py")),
+                             "--duration", "1"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     out, err = _finish(proc, 60.0)
     assert proc.returncode == 1, (out, err)
-    reason = ("passenger_node: the passenger model cannot proceed: it failed at t = 0.0 s "
-              "(theta_dot0: must lie in [-1000, 1000] rad/s, got 1e+308) within 10 samples of its "
-              "start from the initial state")
+    reason = ("passenger_node: the passenger model cannot proceed: it failed at t = 0.001 s "
+              "(injected fault: the passenger state became non-finite) within 10 samples of "
+              "its start from the initial state")
     assert err.strip().splitlines()[-1] == f"vehicle-passenger run: error: {reason}"
     assert "ERROR: passenger_node: model: the passenger model cannot proceed" in out
     assert "Traceback" not in err
+
+
+def test_an_initial_speed_beyond_the_models_limit_is_refused_before_the_graph(ros_context):
+    """theta_dot0 = 1e308 is refused by the node parameter's own limit (the model's, |Θ̇0| <=
+    1000 rad/s): one line and exit 2 at once, no graph started (it used to reach the model and
+    fail there, exit 1)."""
+    proc = _run(ros_context, "--duration", "1", "--theta-dot0", "1e308")
+    out, err = _finish(proc, 60.0)
+    assert proc.returncode == 2, (out, err)
+    assert err == "vehicle-passenger run: error: theta_dot0: must be <= 1000 rad/s, got 1e+308\n"
+    assert out == ""
 
 
 def test_ctrl_c_on_run_record_stops_the_sources_at_once(ros_context, tmp_path):

@@ -425,6 +425,21 @@ class ModelNode(Node):
         if self.follower is not None:
             self.follower.poll()
 
+    def input_gate(self, names: tuple[str, ...], envelope=None) -> SampleGate:
+        """The gate of a sample input (``names`` its joints, ``envelope`` its plausible values)
+        with the node's input settings (:meth:`configure_gate`)."""
+        gate = SampleGate(names, envelope=envelope)
+        self.configure_gate(gate)
+        return gate
+
+    def configure_gate(self, gate: SampleGate) -> None:
+        """Give ``gate`` the node's input settings ``gap_factor``, ``max_gap`` and
+        ``resync_samples`` (at the start and after they changed)."""
+        s = self.settings
+        gate.gap_factor = s["gap_factor"]
+        gate.max_gap = s["max_gap"]
+        gate.resynchroniser.needed = s["resync_samples"]
+
     def take_sample(self, gate: SampleGate, health: ModelHealth, sample: tuple, what: str,
                     step: Callable[[float], Any], publish: Callable[[Any], None],
                     reset: Callable[[], None]) -> None:

@@ -28,7 +28,7 @@ from vehicle_passenger.interfaces import (CHASSIS_INPUTS, CHASSIS_JOINTS, IMPACT
 from vehicle_passenger.messages import TimeBase, impact_to_msg, imu_pitch, stamp_seconds
 from vehicle_passenger.model.parameters import ParameterError
 from vehicle_passenger.model.streaming import StreamingPassenger
-from vehicle_passenger.monitoring import ModelHealth, SampleGate
+from vehicle_passenger.monitoring import ModelHealth
 from vehicle_passenger.monitoring.plausibility import chassis_envelope
 from vehicle_passenger.nodes.common import (ModelNode, StatePublisher, run_node,
                                             topic_publisher, topic_subscription, waiting_for)
@@ -45,9 +45,7 @@ class PassengerNode(ModelNode):
         self.passenger: StreamingPassenger | None = None
         self.impact_count = 0
         s = self.settings
-        self.gate = SampleGate(CHASSIS_JOINTS, s["gap_factor"],
-                               envelope=chassis_envelope(self.params), max_gap=s["max_gap"],
-                               resync_samples=s["resync_samples"])
+        self.gate = self.input_gate(CHASSIS_JOINTS, chassis_envelope(self.params))
         self.health = ModelHealth("passenger")
         self._state = StatePublisher(self, PASSENGER_TOPIC, PASSENGER_JOINTS)
         self._impacts = topic_publisher(self, IMPACTS_TOPIC)
@@ -123,9 +121,7 @@ class PassengerNode(ModelNode):
     def on_parameters_changed(self, model_changed, settings_changed) -> None:
         if model_changed and self.passenger is not None:
             self.passenger.set_parameters(self.params)
-        self.gate.gap_factor = self.settings["gap_factor"]
-        self.gate.max_gap = self.settings["max_gap"]
-        self.gate.resynchroniser.needed = self.settings["resync_samples"]
+        self.configure_gate(self.gate)
         self.gate.envelope = chassis_envelope(self.params)
 
 

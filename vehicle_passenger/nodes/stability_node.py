@@ -42,7 +42,7 @@ from vehicle_passenger.interfaces import (CHASSIS_INPUTS, CHASSIS_JOINTS, EXCITA
 from vehicle_passenger.messages import (TimeBase, impact_from_msg, imu_pitch, seconds_to_stamp,
                                         stamp_seconds, stamp_to_seconds)
 from vehicle_passenger.model.forced import same_excitation
-from vehicle_passenger.monitoring import OK, ImpactGate, SampleGate
+from vehicle_passenger.monitoring import OK, ImpactGate
 from vehicle_passenger.monitoring.orbit import MAX_RECENT, OrbitMonitor
 from vehicle_passenger.monitoring.plausibility import chassis_envelope
 from vehicle_passenger.monitoring.vehicle_monitor import MonitorUpdate, VehicleMonitor
@@ -120,9 +120,7 @@ class StabilityNode(ModelNode):
         self.input_topic = CHASSIS_INPUTS[s["chassis_input"]]
         #: IMU stamps are wall clock: seconds after the first one's whole second
         self.time_base = TimeBase() if self.input_topic == IMU_TOPIC else None
-        self.gate = SampleGate(CHASSIS_JOINTS, s["gap_factor"],
-                               envelope=chassis_envelope(self.params), max_gap=s["max_gap"],
-                               resync_samples=s["resync_samples"])
+        self.gate = self.input_gate(CHASSIS_JOINTS, chassis_envelope(self.params))
         #: checks the passenger/impacts messages (bad ones touch neither limits nor tracking)
         self.impact_gate = ImpactGate()
         self._configure_gates()
@@ -319,10 +317,9 @@ class StabilityNode(ModelNode):
     def _configure_gates(self) -> None:
         gate, s = self.impact_gate, self.settings
         gate.inertia = self.params.passenger_mass * self.params.bar_length ** 2
-        for g in (gate, self.gate):
-            g.max_gap = s["max_gap"]
-            g.resynchroniser.needed = s["resync_samples"]
-        self.gate.gap_factor = s["gap_factor"]
+        gate.max_gap = s["max_gap"]
+        gate.resynchroniser.needed = s["resync_samples"]
+        self.configure_gate(self.gate)
         self.gate.envelope = chassis_envelope(self.params)
 
     def on_parameters_changed(self, model_changed, settings_changed) -> None:

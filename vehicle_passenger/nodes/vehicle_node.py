@@ -16,7 +16,7 @@ from __future__ import annotations
 from vehicle_passenger.interfaces import CHASSIS_JOINTS, CHASSIS_TOPIC, ROAD_JOINTS, ROAD_TOPIC
 from vehicle_passenger.messages import stamp_seconds
 from vehicle_passenger.model.streaming import StreamingVehicle, all_finite
-from vehicle_passenger.monitoring import ModelHealth, SampleGate
+from vehicle_passenger.monitoring import ModelHealth
 from vehicle_passenger.monitoring.plausibility import ROAD_ENVELOPE
 from vehicle_passenger.nodes.common import (ModelNode, StatePublisher, run_node,
                                             topic_subscription, waiting_for)
@@ -34,9 +34,7 @@ class VehicleNode(ModelNode):
         #: ``(x, ψ, ẋ, ψ̇)`` at the first sample; ``None``: the steady response there.
         self.initial_state = initial_state
         self.vehicle: StreamingVehicle | None = None
-        s = self.settings
-        self.gate = SampleGate(ROAD_JOINTS, s["gap_factor"], envelope=ROAD_ENVELOPE,
-                               max_gap=s["max_gap"], resync_samples=s["resync_samples"])
+        self.gate = self.input_gate(ROAD_JOINTS, ROAD_ENVELOPE)
         self.health = ModelHealth("chassis")
         self._state = StatePublisher(self, CHASSIS_TOPIC, CHASSIS_JOINTS)
         self._road_codec = JointStateCodec(ROAD_JOINTS)
@@ -83,9 +81,7 @@ class VehicleNode(ModelNode):
     def on_parameters_changed(self, model_changed, settings_changed) -> None:
         if model_changed and self.vehicle is not None:
             self.vehicle.set_parameters(self.params)
-        self.gate.gap_factor = self.settings["gap_factor"]
-        self.gate.max_gap = self.settings["max_gap"]
-        self.gate.resynchroniser.needed = self.settings["resync_samples"]
+        self.configure_gate(self.gate)
 
 
 def main(args=None) -> int:
