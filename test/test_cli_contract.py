@@ -36,17 +36,39 @@ def _folder(tmp: Path) -> Path:
 
 STUDY = b"cases: [{amplitude: 0.4}]\n"
 
+# (command, option, value, a fragment of the one error line): values beyond the limits
+OUT_OF_RANGE = [
+    ("simulate", "--set", "amplitude=1e200", "amplitude: must be <= 2 m"),
+    ("simulate", "--set", "passenger_mass=1e308", "passenger_mass: must be <= 1000"),
+    ("simulate", "--set", "half_wheelbase=1e308", "half_wheelbase: must be <= 10"),
+    ("simulate", "--set", "speed=1e200", "speed: must be <= 100"),
+    ("simulate", "--set", "wavelength=1e-300", "wavelength: must be >= 0.1"),
+    ("period1", "--set", "bar_length=1e308", "bar_length: must be <= 3"),
+    ("simulate", "--set", "seat_stiffness=1e20", "seat_stiffness: must be <= 1e+06"),
+    ("simulate", "--set", "passenger_mass=1e-20", "passenger_mass: must be >= 1"),
+    ("simulate", "--theta-dot0", "1e308", "theta_dot0: must lie in [-1000, 1000]"),
+    # the same limit for the pipeline's passenger (a node parameter): refused before the graph
+    ("run", "--theta-dot0", "1e308", "theta_dot0: must be <= 1000 rad/s"),
+    ("run", "--theta-dot0", "-1001", "theta_dot0: must be >= -1000 rad/s"),
+]
+
+# (arguments after ``study s.yaml``, a fragment of the error): a study's outputs follow the
+# output rules, checked before the (long) study runs
+STUDY_OUTPUTS = [
+    (["--out", "existing.txt"], "already exists (a file); pass --force"),
+    (["--plot", "link.csv"], "already exists (a symlink)"),
+    (["--out", "s.yaml", "--force"], "is the input 's.yaml' itself"),
+    (["--out", "missing/c.parquet"], "the folder 'missing' does not exist"),
+    (["--out", "c.parquet", "--plot", "c.parquet"], "is also the --out file"),
+]
+
 REFUSED = [
     # (arguments, files to create first {name: bytes}, a fragment of the one error line)
-    (["simulate", "--set", "amplitude=1e200"], {}, "amplitude: must be <= 2 m"),
+    *(([command, option, value], {}, fragment)
+      for command, option, value, fragment in OUT_OF_RANGE),
     (["simulate", "--set", "amplitude=1e308", "--json"], {}, "amplitude: must be <= 2 m"),
-    (["simulate", "--set", "passenger_mass=1e308"], {}, "passenger_mass: must be <= 1000"),
-    (["simulate", "--set", "half_wheelbase=1e308"], {}, "half_wheelbase: must be <= 10"),
-    (["simulate", "--set", "speed=1e200"], {}, "speed: must be <= 100"),
-    (["simulate", "--set", "wavelength=1e-300"], {}, "wavelength: must be >= 0.1"),
-    (["period1", "--set", "bar_length=1e308"], {}, "bar_length: must be <= 3"),
-    (["simulate", "--set", "seat_stiffness=1e20"], {}, "seat_stiffness: must be <= 1e+06"),
-    (["simulate", "--set", "passenger_mass=1e-20"], {}, "passenger_mass: must be >= 1"),
+    *((["study", "s.yaml", *args], {"s.yaml": STUDY}, fragment)
+      for args, fragment in STUDY_OUTPUTS),
     (["period1", "--params", "bin.yaml"], {"bin.yaml": b"\x89PNG\r\n\x1a\n\x00\xff"},
      "not UTF-8 text"),
     (["period1", "--params", "latin1.yaml"],
@@ -60,25 +82,12 @@ REFUSED = [
     (["period1", "--params", "key.yaml"], {"key.yaml": (PARAMS_HEADER + "    [a, b]: 1\n")
                                            .encode()}, "a parameter name must be a plain name"),
     (["period1", "--params", "/dev/zero"], {}, "larger than"),
-    (["simulate", "--theta-dot0", "1e308"], {}, "theta_dot0: must lie in [-1000, 1000]"),
-    # the same limit for the pipeline's passenger (a node parameter): refused before the graph
-    (["run", "--theta-dot0", "1e308"], {}, "theta_dot0: must be <= 1000 rad/s"),
-    (["run", "--theta-dot0", "-1001"], {}, "theta_dot0: must be >= -1000 rad/s"),
     (["simulate", "--csv", "adir"], {}, "adir: is a directory"),
     (["simulate", "--csv", "missing/x.csv"], {}, "the folder 'missing' does not exist"),
     (["simulate", "--csv", "existing.txt"], {}, "already exists (a file); pass --force"),
     (["simulate", "--csv", "link.csv", "--duration", "1"], {}, "already exists (a symlink)"),
     (["simulate", "--sample-rate", "1e9", "--csv", "f.csv"], {}, "more than the cap"),
     (["reproduce", "fig2", "--out", "existing.txt"], {}, "existing.txt: is not a folder"),
-    # a study's outputs follow the same rules, checked before the (long) study runs
-    (["study", "s.yaml", "--out", "existing.txt"], {"s.yaml": STUDY},
-     "already exists (a file); pass --force"),
-    (["study", "s.yaml", "--plot", "link.csv"], {"s.yaml": STUDY}, "already exists (a symlink)"),
-    (["study", "s.yaml", "--out", "s.yaml", "--force"], {"s.yaml": STUDY}, "s.yaml"),
-    (["study", "s.yaml", "--out", "missing/c.parquet"], {"s.yaml": STUDY},
-     "the folder 'missing' does not exist"),
-    (["study", "s.yaml", "--out", "c.parquet", "--plot", "c.parquet"], {"s.yaml": STUDY},
-     "is also the --out file"),
     (["simulate", "--t0", "1e300"], {}, "t0: the simulation must stay within"),
     (["simulate", "--duration", "1e9"], {}, "--duration: must be <= 100000 s"),
     (["sweep", "--param", "amplitude", "--start", "0.1", "--stop", "0.2", "--num",
