@@ -185,7 +185,10 @@ def _segments(branch: Branch):
     return runs
 
 
-def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
+def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path, *,
+                        force: bool = True) -> None:
+    """The four panels of a branch diagram to ``path`` (:func:`~vehicle_passenger.outputs.
+    save_figure`; ``force``: replace an existing file, as in a command's own folder)."""
     sweep = diagram.sweep
     fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True)
     (ax_p, ax_v), (ax_re, ax_im) = axes
@@ -245,7 +248,7 @@ def plot_branch_diagram(diagram: BranchDiagram, title: str, path: Path) -> None:
                  "period-2 (1-2-1-2), green: other sequences; grey dots: simulation",
                  fontsize=10)
     fig.tight_layout()
-    save_figure(fig, path, force=True, dpi=110)
+    save_figure(fig, path, force=force, dpi=110)
     plt.close(fig)
 
 

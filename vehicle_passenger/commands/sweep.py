@@ -19,7 +19,7 @@ from vehicle_passenger.model.parameters import ParameterError, SPECS_BY_NAME
 from vehicle_passenger.model.continuation import (sweep_period1, sweep_sequence,
                                                   with_period_doublings)
 from vehicle_passenger.model.sequences import PERIOD1, ImpactSequence
-from vehicle_passenger.outputs import check_output, create_output
+from vehicle_passenger.outputs import check_output
 
 help = "continue every period-1 branch over a parameter range and locate its bifurcations"
 
@@ -83,9 +83,9 @@ def run(args) -> int:
         sweep = with_period_doublings(sweep, params, args.num)
     if args.plot:
         from vehicle_passenger.analysis.figures import BranchDiagram, plot_branch_diagram
-        with create_output(args.plot, force=args.force) as stream:
-            plot_branch_diagram(BranchDiagram(sweep, [], None),
-                                f"period-1 branches, {args.param} swept", stream)
+        plot_branch_diagram(BranchDiagram(sweep, [], None),
+                            f"period-1 branches, {args.param} swept", args.plot,
+                            force=args.force)
     if args.json:
         print_json(sweep.as_dict())
         return 0
