@@ -31,11 +31,11 @@ def test_execute_reports_the_impacts(ros_context):
     report = execute(params, {"duration": 6.0, "realtime_factor": 0.0},
                                  context=ros_context, status=status)
     offline = simulate(params, 0.0, 0.0, 0.0, 6.0)
-    assert report["samples"] == 6001
-    assert [i["wall"] for i in report["impacts"]] == [i.wall for i in offline.impacts]
-    assert report["impacts"][0]["time"] == pytest.approx(offline.impacts[0].time, abs=1e-6)
-    assert report["orbit_text"] == "stable_focus"
-    assert report["wall_time"] > 0 and report["realtime_factor"] > 0
+    assert report.samples == 6001
+    assert [i["wall"] for i in report.impacts] == [i.wall for i in offline.impacts]
+    assert report.impacts[0]["time"] == pytest.approx(offline.impacts[0].time, abs=1e-6)
+    assert report.orbit_text == "stable_focus"
+    assert report.wall_time > 0 and report.realtime_factor > 0
     assert "samples 6001" in status.getvalue() and "orbit: stable_focus" in status.getvalue()
     out = io.StringIO()
     run_command.print_summary(report, out)
@@ -84,15 +84,15 @@ def test_run_records_an_mcap_file(tmp_path, ros_context):
     path = tmp_path / "run.mcap"
     report = execute(make_parameters(), {"duration": 2.0, "realtime_factor": 0.0},
                                  context=ros_context, record=str(path))
-    assert report["recording"] == str(path)
+    assert report.recording == str(path)
     with open(path, "rb") as f:
         counts: dict[str, int] = {}
         for _, channel, _ in make_reader(f).iter_messages():
             topic = channel.topic.lstrip("/")
             counts[topic] = counts.get(topic, 0) + 1
     assert (counts[interfaces.ROAD_TOPIC] == counts[interfaces.PASSENGER_TOPIC]
-            == report["samples"] == 2001)
-    assert counts.get(interfaces.IMPACTS_TOPIC, 0) == len(report["impacts"])
+            == report.samples == 2001)
+    assert counts.get(interfaces.IMPACTS_TOPIC, 0) == len(report.impacts)
 
 
 @pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])

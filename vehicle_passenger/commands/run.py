@@ -72,13 +72,12 @@ def run(args) -> int:
     report = execute(params, settings, domain_id=args.domain_id, status=sys.stderr,
                      record=args.record)
     if args.json:
-        print_json({key: report[key] for key in ("impacts", "warnings", "samples", "wall_time",
-                                                  "realtime_factor", "failure",
-                                                  "interrupted")})
+        document = report.as_dict()
+        print_json({key: document[key] for key in JSON_KEYS})
     else:
         print_summary(report, sys.stdout)
-    if report["failure"]:
-        print(f"vehicle-passenger run: error: {report['failure']}", file=sys.stderr)
+    if report.failure:
+        print(f"vehicle-passenger run: error: {report.failure}", file=sys.stderr)
         return 1
     if args.record is not None:
         problem = recording_problem(args.record)
@@ -102,13 +101,19 @@ def recording_problem(path: str) -> str | None:
     return "; ".join(found.problems) or f"{path}: incomplete"
 
 
-def print_summary(report: dict[str, Any], out: TextIO) -> None:
-    impacts = report["impacts"]
+#: The fields of the RunReport in ``run --json`` (docs/COMMANDS.md).
+JSON_KEYS = ("impacts", "warnings", "samples", "wall_time", "realtime_factor", "failure",
+             "interrupted")
+
+
+def print_summary(report, out: TextIO) -> None:
+    """The summary of a :class:`~vehicle_passenger.nodes.run.RunReport`."""
+    impacts = report.impacts
     front = [i for i in impacts if i["wall"] == FRONT_WALL]
     rear = [i for i in impacts if i["wall"] == REAR_WALL]
-    out.write(f"{report['sim_time']:g} s of simulation time, {report['samples']} samples in "
-              f"{report['wall_time']:.2f} s ({report['realtime_factor']:.1f}× real time)"
-              f"{' — interrupted' if report['interrupted'] else ''}\n")
+    out.write(f"{report.sim_time:g} s of simulation time, {report.samples} samples in "
+              f"{report.wall_time:.2f} s ({report.realtime_factor:.1f}× real time)"
+              f"{' — interrupted' if report.interrupted else ''}\n")
     out.write(f"impacts: {len(impacts)} (front wall {len(front)}, rear wall {len(rear)})\n")
     if impacts:
         fastest = max(impacts, key=lambda i: abs(i["velocity_before"]))
@@ -117,20 +122,20 @@ def print_summary(report: dict[str, Any], out: TextIO) -> None:
                   f"({wall_text(fastest['wall'])}, t = {fastest['time']:.4f} s)\n")
         out.write(f"max impact energy:   {strongest['energy']:.4g} J "
                   f"({wall_text(strongest['wall'])}, t = {strongest['time']:.4f} s)\n")
-    orbit = report["orbit"]
+    orbit = report.orbit
     if orbit is not None:
         eig = ", ".join(f"{re:.4g}{im:+.4g}i" for re, im in orbit["eigenvalues"])
         out.write(f"period-1 orbit: {orbit['classification']} (eigenvalues {eig}), front-wall "
                   f"impact at phase {orbit['phase_i']:.4f} rad leaving at "
                   f"{orbit['velocity_i']:.4g} rad/s\n")
     else:
-        out.write(f"period-1 orbit: {report['orbit_text']} ({report['orbits']} unstable "
+        out.write(f"period-1 orbit: {report.orbit_text} ({report.orbits} unstable "
                   f"period-1 orbits)\n")
-    if report.get("recording"):
-        out.write(f"recorded to {report['recording']}\n")
-    if report["warnings"]:
+    if report.recording:
+        out.write(f"recorded to {report.recording}\n")
+    if report.warnings:
         out.write("warnings:\n")
-        for w in report["warnings"]:
+        for w in report.warnings:
             out.write(f"  {w}\n")
     else:
         out.write("warnings: none\n")

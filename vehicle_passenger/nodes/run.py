@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import asdict, dataclass
 from typing import Any, TextIO
 
 import rclpy
@@ -30,17 +31,46 @@ STATUS_PERIOD_LOG = 5.0
 DRAIN_TIMEOUT = 2.0
 
 
+@dataclass(frozen=True)
+class RunReport:
+    """What a run of the pipeline did (:func:`execute`).
+
+    ``impacts``: each as ``Impact.as_dict()`` (time s, wall, velocities rad/s, energy J);
+    ``warnings``: every WARN/ERROR line seen (``LEVEL: node: check: message``); ``samples``:
+    road samples published; ``wall_time`` s; ``realtime_factor``: simulation s per wall s;
+    ``sim_time`` s; ``orbit``: the stable period-1 orbit the stability node follows (a dict) or
+    None, ``orbit_text`` its classification in words, ``orbits`` how many period-1 orbits it
+    knows; ``interrupted``: ended by SIGINT/SIGTERM; ``failure``: why a node's model could not
+    proceed ('' when none did); ``recording``: the MCAP file written, or None.
+    """
+
+    impacts: list[dict[str, Any]]
+    warnings: list[str]
+    samples: int
+    wall_time: float
+    realtime_factor: float
+    sim_time: float
+    orbit: dict[str, Any] | None
+    orbit_text: str
+    orbits: int
+    interrupted: bool
+    failure: str = ""
+    recording: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
 def execute(params: Parameters, settings: dict[str, Any], *, context=None,
             domain_id: int | None = None, status: TextIO | None = None,
-            record: str | None = None) -> dict[str, Any]:
+            record: str | None = None) -> RunReport:
     """Run the pipeline until ``settings["duration"]`` of simulation time has been processed.
 
     With ``context=None`` an rclpy Context of its own is created (in ``domain_id``) and shut
     down at the end.  ``record``: also run the recorder node writing that MCAP file.  Returns
-    the report (impacts, warnings, samples, wall time, ...; ``failure``: why a node's model
-    could not proceed, which ends the run, '' otherwise).  Ctrl-C (or ``duration`` reached)
-    stops the terrain at once; the end waits at most :data:`DRAIN_TIMEOUT` for the samples in
-    flight.
+    the :class:`RunReport`; a node's model that cannot proceed ends the run (its ``failure``).
+    Ctrl-C (or ``duration`` reached) stops the terrain at once; the end waits at most
+    :data:`DRAIN_TIMEOUT` for the samples in flight.
     """
     own = context is None
     if own:
@@ -79,11 +109,9 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
         # recorder; nothing new is simulated.
         pipeline.spin_until(lambda: ((pipeline.drained() or bool(failure)) and all(
             recorder_caught_up(node, pipeline) for node in extra)), DRAIN_TIMEOUT, step=0.01)
-        report = _report(pipeline, wall, interrupted)
-        report["failure"] = failure
+        report = _report(pipeline, wall, interrupted, failure, record)
         for node in extra:
             node.close()
-        report["recording"] = record
         return report
     finally:
         stop.restore()
@@ -151,7 +179,8 @@ class StatusLine:
             self.stream.flush()
 
 
-def _report(pipeline, wall: float, interrupted: bool) -> dict[str, Any]:
+def _report(pipeline, wall: float, interrupted: bool, failure: str,
+            record: str | None) -> RunReport:
     log = pipeline.impact_log
     warnings = log.warning_lines()
     for node in pipeline.nodes:  # statuses not yet seen on /diagnostics (the last moments)
@@ -166,15 +195,9 @@ def _report(pipeline, wall: float, interrupted: bool) -> dict[str, Any]:
     sim = max(pipeline.terrain.pacer.sim_time, 0.0)
     stability = pipeline.stability
     orbit = stability.stable_orbit()
-    return {
-        "impacts": [i.as_dict() for i in log.impacts],
-        "warnings": warnings,
-        "samples": pipeline.terrain.pacer.next_index,
-        "wall_time": wall,
-        "realtime_factor": sim / wall if wall > 0 else math.inf,
-        "sim_time": sim,
-        "orbit": orbit,
-        "orbit_text": orbit_text(stability),
-        "orbits": len(stability.orbits),
-        "interrupted": interrupted,
-    }
+    return RunReport(impacts=[i.as_dict() for i in log.impacts], warnings=warnings,
+                     samples=pipeline.terrain.pacer.next_index, wall_time=wall,
+                     realtime_factor=sim / wall if wall > 0 else math.inf, sim_time=sim,
+                     orbit=orbit, orbit_text=orbit_text(stability),
+                     orbits=len(stability.orbits), interrupted=interrupted, failure=failure,
+                     recording=record)
