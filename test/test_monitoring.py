@@ -375,7 +375,8 @@ def test_monitoring_pacing_and_interfaces_need_no_ros():
 
     code = ("import sys\n"
             "import vehicle_passenger.interfaces, vehicle_passenger.monitoring\n"
-            "import vehicle_passenger.monitoring.vehicle_monitor, vehicle_passenger.monitoring.pacing\n"
+            "import vehicle_passenger.monitoring.vehicle_monitor\n"
+            "import vehicle_passenger.monitoring.pacing\n"
             "ros = sorted(m for m in sys.modules if m.split('.')[0] in "
             "('rclpy', 'sensor_msgs', 'geometry_msgs', 'std_msgs', 'diagnostic_msgs'))\n"
             "print(ros)\n")

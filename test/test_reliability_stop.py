@@ -39,9 +39,9 @@ def test_a_model_that_cannot_proceed_ends_the_run_with_the_reason(ros_context):
     env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
                PYTHONPATH=os.pathsep.join([str(Path(__file__).parent),
                                            os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name("model_failure_child.py")),
-                             "--duration", "1"], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    child = Path(__file__).with_name("model_failure_child.py")
+    proc = subprocess.Popen([sys.executable, str(child), "--duration", "1"], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     out, err = _finish(proc, 60.0)
     assert proc.returncode == 1, (out, err)
     reason = ("passenger_node: the passenger model cannot proceed: it failed at t = 0.001 s "
@@ -66,7 +66,8 @@ def test_an_initial_speed_beyond_the_models_limit_is_refused_before_the_graph(ro
 def test_ctrl_c_on_run_record_stops_the_sources_at_once(ros_context, tmp_path):
     """SIGINT while the recorded run flows in real time: the summary's simulation time and the
     recording's last stamps are within a fraction of a second of the time at the signal (the
-    samples in flight only), exit status 0 (issue 11: every executable, interrupted or not), the recording complete."""
+    samples in flight only), exit status 0 (every executable, interrupted or not), the
+    recording complete."""
     from vehicle_passenger import interfaces
     from vehicle_passenger.recording import load
 

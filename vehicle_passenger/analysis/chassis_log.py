@@ -221,7 +221,8 @@ def summary_text(report: MonitorReport, settings: MonitorSettings) -> str:
     lines = [f"{log.path}: {log.messages} {log.type} messages on {log.topic} "
              f"({log.t[-1] - log.t[0]:.3f} s from stamp {log.reference:.9f} s)"]
     if report.rejected:
-        lines.append("rejected: " + ", ".join(f"{k} {v}" for k, v in sorted(report.rejected.items())))
+        lines.append("rejected: " + ", ".join(f"{k} {v}"
+                                              for k, v in sorted(report.rejected.items())))
     walls = Counter(i.wall for i in report.impacts)
     lines.append(f"impacts: {len(report.impacts)} (front {walls.get(1, 0)}, rear {walls.get(2, 0)})"
                  + (f", fastest {max(abs(i.velocity_before) for i in report.impacts):.3g} rad/s"

@@ -465,8 +465,8 @@ def _phase_planes(name, params, amplitudes, title, out_dir):
         ax.axvline(p.rear_wall_angle, color="tab:red", lw=0.6)
         seq = "-".join(map(str, orbit.sequence.walls)) + f"/{orbit.sequence.periods}" \
             if orbit else "?"
-        ax.set_title(f"({tag}) A = {a:g} m, t0 = {start[0]:.4f} s, dΘ/dt(t0) = {start[2]:.4f} rad/s, "
-                     f"sequence {seq}", loc="left", fontsize=8)
+        ax.set_title(f"({tag}) A = {a:g} m, t0 = {start[0]:.4f} s, "
+                     f"dΘ/dt(t0) = {start[2]:.4f} rad/s, sequence {seq}", loc="left", fontsize=8)
         ax.set_xlabel("Θ (rad)")
         ax.set_ylabel("dΘ/dt (rad/s)")
         ax.grid(alpha=0.3)

@@ -141,8 +141,9 @@ NODE_PARAMETER_SPECS: tuple[NodeParameterSpec, ...] = (
        ("passenger_node",), -MAX_SPEED, MAX_SPEED, read_only=True),
     _N("gap_factor", "double", DEFAULT_GAP_FACTOR, "–",
        "an interval between two samples longer than gap_factor × the stream's nominal (first) "
-       "interval counts as a gap (the input of vehicle_node, passenger_node and stability_node; every sample "
-       "topic the recorder_node records, where each gap is marked in the recording)",
+       "interval counts as a gap (the input of vehicle_node, passenger_node and stability_node; "
+       "every sample topic the recorder_node records, where each gap is marked in the "
+       "recording)",
        (*_INPUT_NODES, "stability_node", "recorder_node"), 1.0, exclusive_minimum=True),
     _N("max_gap", "double", DEFAULT_MAX_GAP, "s",
        "a stamp more than this after the last accepted one is a jump of the timeline, not a "

@@ -112,9 +112,10 @@ class TerrainNode(ModelNode):
         s = self.settings
         # the road's geometry needs the followed half_wheelbase: no sample before it is known
         known = [] if self.parameters_known else [self.follower.following.verdict()[1]]
-        return known + start_lacks(self.graph_view(names=True), start_subscribers=s["start_subscribers"],
-                           realtime_factor=s["realtime_factor"],
-                           max_samples_ahead=s["max_samples_ahead"])
+        return known + start_lacks(self.graph_view(names=True),
+                                   start_subscribers=s["start_subscribers"],
+                                   realtime_factor=s["realtime_factor"],
+                                   max_samples_ahead=s["max_samples_ahead"])
 
     def _start_when_ready(self) -> None:
         if self._armed and self.start_gate.ready(self._start_lacks()):

@@ -86,8 +86,9 @@ def _short(label: str, most: int = 8) -> str:
 
 def summary_text(result: StudyResult, out: str | None) -> str:
     n = len(result.cases)
+    interrupted = " - interrupted" if result.interrupted else ""
     lines = [f"{n} of {result.total} cases in {result.wall_time:.2f} s on {result.workers} "
-             f"worker{'s' if result.workers != 1 else ''} ({result.scheduler})" + (" - interrupted" if result.interrupted else "")]
+             f"worker{'s' if result.workers != 1 else ''} ({result.scheduler}){interrupted}"]
     shares = class_shares(result.cases)
     lines.append("  period-1 stability: " + ", ".join(
         f"{name.replace('_', ' ')} {100 * s:.1f} %" for name, s in shares.items() if s))
