@@ -53,7 +53,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from vehicle_passenger.nodes.run import recorder_caught_up  # noqa: E402
 from vehicle_passenger.model.parameters import make_parameters  # noqa: E402
-from vehicle_passenger.nodes.pipeline import Pipeline, parameter_overrides  # noqa: E402
+from vehicle_passenger.nodes.pipeline import Pipeline  # noqa: E402
 from vehicle_passenger.nodes.recorder_node import RecorderNode  # noqa: E402
 from vehicle_passenger.recording import load  # noqa: E402
 
@@ -238,8 +238,8 @@ def main() -> int:
     try:
         extra = []
         if record:
-            recorder = RecorderNode(context=context, parameter_overrides=parameter_overrides(
-                params.as_dict()) + [Parameter("path", value=str(path))])
+            recorder = RecorderNode(context=context, parameter_overrides=[
+                Parameter("path", value=str(path))])
             extra.append(recorder)
         pipeline = Pipeline(context=context, impact_log=True, extra_nodes=extra,
                             overrides={**params.as_dict(), "duration": args.sim_seconds,

@@ -209,7 +209,27 @@ class RoadSource:
 
     def close(self) -> None:
         self.executor.shutdown()
+        for node in self.owners:
+            node.destroy_node()
         self.node.destroy_node()
+
+    owners: tuple = ()
+
+    def add_owners(self, **values: float) -> None:
+        """Nodes named as the model parameters' owners (terrain_node, vehicle_node,
+        passenger_node) declaring what each owns (defaults, but ``values``), on this source's
+        executor: what a recorder follows its parameters from."""
+        import rclpy
+
+        from vehicle_passenger.model.parameters import SPECS_BY_NAME
+        from vehicle_passenger.nodes.parameters import MODEL_PARAMETER_OWNERS
+
+        self.owners = tuple(rclpy.create_node(owner, context=self.node.context)
+                            for owner in MODEL_PARAMETER_OWNERS)
+        for node, names in zip(self.owners, MODEL_PARAMETER_OWNERS.values()):
+            for name in names:
+                node.declare_parameter(name, float(values.get(name, SPECS_BY_NAME[name].default)))
+            self.executor.add_node(node)
 
 
 def run_command(argv) -> int:

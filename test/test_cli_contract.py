@@ -67,6 +67,8 @@ REFUSED = [
     *(([command, option, value], {}, fragment)
       for command, option, value, fragment in OUT_OF_RANGE),
     (["simulate", "--set", "amplitude=1e308", "--json"], {}, "amplitude: must be <= 2 m"),
+    # the recorder follows the model parameters from their owners: none to give it
+    (["record", "r.mcap", "--set", "amplitude=0.3"], {}, "--params/--set: the recording stores"),
     *((["study", "s.yaml", *args], {"s.yaml": STUDY}, fragment)
       for args, fragment in STUDY_OUTPUTS),
     (["period1", "--params", "bin.yaml"], {"bin.yaml": b"\x89PNG\r\n\x1a\n\x00\xff"},

@@ -91,12 +91,16 @@ def test_a_parameter_change_is_recorded_and_analyzed_at_its_time(ros_context, tm
     from vehicle_passenger.cli import main as cli
     from vehicle_passenger.nodes.pipeline import Pipeline
     from vehicle_passenger.nodes.recorder_node import RecorderNode
+    from vehicle_passenger.model.parameters import PARAMETER_NAMES, Parameters
     from vehicle_passenger.recording import load
 
+    pipeline_parameters = Parameters().as_dict()
     path = tmp_path / "change.mcap"
     recorder = RecorderNode(context=ros_context, parameter_overrides=[
         Parameter("path", value=str(path))])
-    pipeline = Pipeline(context=ros_context, overrides={"duration": 3.0, "realtime_factor": 0.0},
+    # (not the default amplitude: the recorder stores what the owner has, it declares nothing)
+    pipeline = Pipeline(context=ros_context, overrides={"duration": 3.0, "realtime_factor": 0.0,
+                                                        "amplitude": 0.41},
                         impact_log=True, extra_nodes=[recorder])
     probe = pipeline.add_node(Probe(context=ros_context))
     ex = pipeline.executor
@@ -113,7 +117,10 @@ def test_a_parameter_change_is_recorded_and_analyzed_at_its_time(ros_context, tm
     finally:
         recorder.close()
         pipeline.destroy()
+    assert not any(recorder.has_parameter(name) for name in PARAMETER_NAMES)
     rec = load(path, progress=False)
+    assert rec.parameters["amplitude"] == 0.41 and rec.parameters == {
+        **pipeline_parameters, "amplitude": 0.41}
     changes = [c for c in rec.parameter_changes if c.name == "amplitude"]
     assert len(changes) == 1 and changes[0].node == "/terrain_node"
     assert changes[0].value == 0.42 and before <= changes[0].time <= after
@@ -123,7 +130,7 @@ def test_a_parameter_change_is_recorded_and_analyzed_at_its_time(ros_context, tm
             "value": 0.42} in doc["parameter_changes"]
     force = doc["parameters_in_force"]
     assert [(e["from"], e["values"]["amplitude"]) for e in force] == [
-        (0.0, 0.4), (changes[0].time, 0.42)]
+        (0.0, 0.41), (changes[0].time, 0.42)]
     assert cli(["analyze", str(path), "--out", str(tmp_path / "out")]) == 0
     assert "/terrain_node set amplitude = 0.42" in capfd.readouterr().out
 

@@ -37,14 +37,15 @@ def test_record_command_writes_a_rosbag2_directory(ros_context, tmp_path):
     from vehicle_passenger.recording import load
 
     bag = tmp_path / "drive"
-    child = _command(ros_context, "record", str(bag), "--bag-dir", "--chunk-interval", "0.2",
-                     "--set", "amplitude=0.25")
+    child = _command(ros_context, "record", str(bag), "--bag-dir", "--chunk-interval", "0.2")
     source = RoadSource(ros_context, "record_source")
+    source.add_owners(amplitude=0.25)  # the recorder stores the owners' values
     try:
         source.publish(100, velocity=lambda i: (0.0, 0.0))
         mcap_file = bag / "drive_0.mcap"
-        assert source.wait(lambda: mcap_file.exists() and len(
-            load(mcap_file, progress=False).road) == 100, 30.0)
+        assert source.wait(lambda: mcap_file.exists() and (lambda rec: len(rec.road) == 100
+                           and rec.parameters is not None)(load(mcap_file, progress=False)),
+                           30.0)
     finally:
         child.send_signal(signal.SIGINT)
         _, err = child.communicate(timeout=60)

@@ -127,10 +127,11 @@ def test_sigint_closes_the_recording_properly(ros_context, tmp_path):
          "-p", f"path:={path}", "-p", "chunk_interval:=0.2"],
         env=_env(ROS_DOMAIN_ID=str(ros_context.get_domain_id())))
     source = RoadSource(ros_context, "clean_source")
+    source.add_owners()  # the recorder follows the model parameters from them
     try:
         source.publish(50, spin=False)
-        assert source.wait(lambda: path.exists() and len(
-            load(path, progress=False).road) == 50, 20.0)
+        assert source.wait(lambda: path.exists() and (lambda rec: len(rec.road) == 50
+                           and rec.parameters is not None)(load(path, progress=False)), 20.0)
     finally:
         child.send_signal(signal.SIGINT)
         child.wait(timeout=30)

@@ -201,3 +201,40 @@ def test_a_recording_file_removed_while_recording_is_an_error_not_a_silent_loss(
         writer.sync()
     assert writer.failed
     writer.close()  # releases the file without raising again
+
+
+def test_parameters_added_later_are_on_disk_at_once_and_only_once(tmp_path):
+    """The recorder writes the owners' parameters when they have answered, after messages:
+    the record is synced at once (a crash after it keeps it), a second one is refused, and the
+    messages around it are all there."""
+    from rclpy.serialization import serialize_message
+
+    from vehicle_passenger.interfaces import ROAD_JOINTS, ROAD_TOPIC, SAMPLE_QOS
+    from vehicle_passenger.recording import load
+    from vehicle_passenger.recording.writer import RecordingError, RecordingWriter
+
+    path = tmp_path / "later.mcap"
+    values = {"amplitude": 0.3, "bar_length": 0.6}
+    writer = RecordingWriter(path, chunk_interval=3600.0)
+
+    def write(i):
+        writer.write("/" + ROAD_TOPIC, serialize_message(joint_state(
+            i / 1000.0, ROAD_JOINTS, (i, -i), (0.0, 0.0))), i * 1_000_000, sequence=i + 1)
+
+    try:
+        writer.add_topic("/" + ROAD_TOPIC, "sensor_msgs/msg/JointState", SAMPLE_QOS)
+        for i in range(10):
+            write(i)
+        assert not writer.parameters_written
+        writer.add_parameters(values)
+        on_disk = load(path, progress=False)  # as a crash now would leave it
+        assert not on_disk.complete and on_disk.parameters == values
+        assert len(on_disk.road) == 10
+        with pytest.raises(RecordingError, match="already in the recording"):
+            writer.add_parameters({"amplitude": 0.5})
+        for i in range(10, 20):
+            write(i)
+    finally:
+        writer.close()
+    rec = load(path, progress=False)
+    assert rec.complete and rec.parameters == values and len(rec.road) == 20

@@ -183,7 +183,9 @@ def test_file_layout_follows_rosbag2_jazzy(ros_context, tmp_path):
               for t in bag["topics_with_message_count"]}
     for topic in counts:
         assert counts[topic] == sum(1 for e in expected if e[0] == topic)
-    assert set(metadata["vehicle_passenger/parameters"]) >= {"bar_length", "front_wall"}
+    # no owner of the model parameters in this graph: the recorder, which follows them, has
+    # nothing to store (test_nodes_parameters_graph.py records the owners' values)
+    assert "vehicle_passenger/parameters" not in metadata
 
 
 def test_bag_directory_opens_with_the_rosbag2_reader(ros_context, tmp_path):

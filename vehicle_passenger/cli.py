@@ -1,7 +1,8 @@
 """The ``vehicle-passenger`` command: a thin dispatcher over ``vehicle_passenger/commands/``.
 
 Each command module provides ``help``, ``add_arguments(parser)`` and ``run(args) -> int``.  Every
-command takes ``--params FILE`` and repeatable ``--set NAME=VALUE``.  ``--json`` prints one JSON
+command takes ``--params FILE`` and repeatable ``--set NAME=VALUE`` (``record`` refuses them: the
+recorder follows the model parameters from their owners).  ``--json`` prints one JSON
 document on stdout and nothing else there; errors are one line on stderr and exit status 2.
 """
 

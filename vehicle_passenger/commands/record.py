@@ -1,13 +1,14 @@
 """Record the ROS graph's vehicle_passenger topics (every topic of the interface table and
 /diagnostics) into one MCAP file in rosbag2's Jazzy layout, until Ctrl-C or --duration.
-The model parameters given with --params/--set are stored in the recording."""
+The model parameters stored in the recording are those of the graph's nodes that own them (the
+recorder follows them): ``--params``/``--set`` do not apply here."""
 
 from __future__ import annotations
 
 import sys
 import time
 
-from vehicle_passenger.commands import parameters_from_args, positive, replace_existing_output
+from vehicle_passenger.commands import positive, replace_existing_output
 from vehicle_passenger.model.parameters import ParameterError
 
 help = "record the package's topics to MCAP"
@@ -36,7 +37,10 @@ def run(args) -> int:
     positive("--chunk-interval", args.chunk_interval)
     if args.duration is not None:
         positive("--duration", args.duration)
-    params, _ = parameters_from_args(args)
+    if args.params or args.assignments:
+        raise ParameterError([("--params/--set", "the recording stores the model parameters of "
+                               "the graph's nodes that own them (terrain_node, vehicle_node, "
+                               "passenger_node): set them there")])
     replace_existing_output(args.path, args.bag_dir, args.force)
     import rclpy
     from rclpy.exceptions import InvalidParameterValueException
@@ -57,7 +61,6 @@ def run(args) -> int:
                      Parameter("chunk_size", value=int(args.chunk_size)),
                      Parameter("chunk_interval", value=float(args.chunk_interval)),
                      Parameter("record_clock", value=bool(args.clock))]
-        overrides += [Parameter(k, value=float(v)) for k, v in params.as_dict().items()]
         try:
             node = RecorderNode(parameter_overrides=overrides)
         except InvalidParameterValueException as exc:  # the node's bounds (e.g. chunk_size)

@@ -198,8 +198,8 @@ NODE_SPECS_BY_NAME: dict[str, NodeParameterSpec] = {s.name: s for s in NODE_PARA
 
 _RECORDER = ("recorder_node",)
 #: The recorder_node's own parameters (not ``--set`` names of the command line: ``vehicle-passenger
-#: record`` has options for them).  It also declares ``gap_factor`` of the table above and the
-#: model parameters (stored in the recording's metadata).
+#: record`` has options for them).  It also declares ``gap_factor`` of the table above; the
+#: model parameters it follows from their owners (stored in the recording's metadata).
 RECORDER_PARAMETER_SPECS: tuple[NodeParameterSpec, ...] = (
     _N("path", "string", "recording.mcap", "",
        "the .mcap file to write (with bag_dir: the rosbag2 directory to create)", _RECORDER,

@@ -17,8 +17,10 @@ Parameters (:data:`~vehicle_passenger.nodes.parameters.RECORDER_PARAMETER_SPECS`
 in docs/PIPELINE.md): ``path`` (the .mcap file, or the bag directory with ``bag_dir``),
 ``chunk_size`` (bytes) and ``chunk_interval`` (s of wall time) bound what a crash can lose,
 ``bag_dir``, ``compression``, ``record_clock``, ``diagnostics_period`` (s of wall time),
-``gap_factor``, and the model parameters (stored in the recording's ``vehicle_passenger/parameters`` metadata record; pass the
-pipeline's parameters file).  A failure to write (unwritable path, disk full) is reported once on
+``gap_factor``.  The model parameters are not the recorder's: it follows them from their owners
+(terrain_node, vehicle_node, passenger_node, as every follower does) and writes them into the
+recording's ``vehicle_passenger/parameters`` metadata record once every owner has answered;
+their later changes are in the recorded ``/parameter_events``.  A failure to write (unwritable path, disk full) is reported once on
 stderr and as ERROR on ``/diagnostics``; the node keeps running and stops writing.
 
 Gaps: on every sample topic (:data:`~vehicle_passenger.interfaces.SAMPLE_TOPICS`) a stamp step
@@ -46,12 +48,13 @@ from rclpy.serialization import serialize_message
 
 from vehicle_passenger.interfaces import (CLOCK_TOPIC, GAPS_TOPIC, NODE_CLOCK_TOPICS,
                                           SAMPLE_TOPICS, TOPICS, TOPICS_BY_NAME)
-from vehicle_passenger.model.parameters import PARAMETER_SPECS, ParameterError
+from vehicle_passenger.model.parameters import PARAMETER_NAMES, ParameterError
 from vehicle_passenger.monitoring import ERROR, OK, WARN, Gap, StreamGaps
-from vehicle_passenger.nodes.common import (WALL_CLOCK, Diagnostics, declare, node_descriptor,
-                                            run_node, topic_publisher)
+from vehicle_passenger.nodes.common import (FOLLOW_PERIOD, WALL_CLOCK, Diagnostics,
+                                            FollowedParameters, node_descriptor, run_node,
+                                            topic_publisher)
 from vehicle_passenger.nodes.parameters import (NODE_SPECS_BY_NAME, RECORDER_PARAMETER_SPECS,
-                                                RECORDER_SPECS_BY_NAME)
+                                                RECORDER_SPECS_BY_NAME, owners_of)
 from vehicle_passenger.recording.cdr import serialized_stamp_ns
 from vehicle_passenger.recording.marks import gap_mark_values
 from vehicle_passenger.recording.qos import to_rclpy
@@ -77,9 +80,6 @@ class RecorderNode(Node):
             self.declare_parameter(spec.name, spec.default, node_descriptor(spec.name, spec))
         self.declare_parameter("gap_factor", NODE_SPECS_BY_NAME["gap_factor"].default,
                                node_descriptor("gap_factor"))
-        for spec in PARAMETER_SPECS:
-            declare(self, spec.name, float(spec.default),
-                    f"{spec.description} ({spec.unit}); stored in the recording", read_only=True)
         # The one check of the start values (the descriptors state the ranges in words only)
         problems = [(spec.name, reason) for spec in (*RECORDER_PARAMETER_SPECS,
                                                      NODE_SPECS_BY_NAME["gap_factor"])
@@ -96,14 +96,12 @@ class RecorderNode(Node):
         self.error: str | None = None
         self.writer: RecordingWriter | None = None
         path = self.get_parameter("path").value
-        model_parameters = {spec.name: self.get_parameter(spec.name).value
-                            for spec in PARAMETER_SPECS}
         try:
             self.writer = RecordingWriter(
                 path, chunk_size=self.get_parameter("chunk_size").value,
                 chunk_interval=self.get_parameter("chunk_interval").value,
                 compression=self.get_parameter("compression").value,
-                bag_dir=self.get_parameter("bag_dir").value, parameters=model_parameters)
+                bag_dir=self.get_parameter("bag_dir").value)
         except (RecordingError, ValueError) as exc:
             self._fail(str(exc))
 
@@ -115,6 +113,9 @@ class RecorderNode(Node):
         self.diagnostics = Diagnostics(self, period=self.get_parameter("diagnostics_period").value)
         self.diagnostics.add("recording", self._recording_verdict)
         self.diagnostics.add("gaps", self.gaps.verdict)
+        #: the model parameters, from their owners (written into the recording once known)
+        self.follower = FollowedParameters(self, owners_of(PARAMETER_NAMES), self._on_followed)
+        self.diagnostics.add("parameters", self.follower.following.verdict)
         self._subscriptions_by_topic = {}
         for topic in recorded_topics(self.get_parameter("record_clock").value):
             resolved = self.resolve_topic_name(topic.name)
@@ -126,8 +127,9 @@ class RecorderNode(Node):
         # last: the other channels keep their ids
         self._add_channel(self._gaps_topic, TOPICS_BY_NAME[GAPS_TOPIC])
         interval = self.get_parameter("chunk_interval").value
-        self._tick_timer = self.create_timer(min(0.25, interval / 4), self._tick,
+        self._tick_timer = self.create_timer(min(FOLLOW_PERIOD, interval / 4), self.tick,
                                              clock=WALL_CLOCK)
+        self.follower.poll()
 
     # -- recording -------------------------------------------------------------------------
 
@@ -181,7 +183,24 @@ class RecorderNode(Node):
             self.dropped += 1
             self._fail(str(exc))
 
-    def _tick(self) -> None:
+    def _on_followed(self, changed, became_ready: bool) -> None:
+        """The owners' values: written into the recording once all have answered (a change
+        after that is a recorded parameter event)."""
+        self.diagnostics.refresh("parameters")
+        writer = self.writer
+        if not became_ready or writer is None or writer.failed or writer.closed:
+            return
+        try:
+            writer.add_parameters({name: float(value) for name, value
+                                   in self.follower.following.values.items()})
+        except RecordingError as exc:
+            self._fail(str(exc))
+
+    def tick(self) -> None:
+        """Periodic duties (the node's timer; a loop that drives the executor itself, e.g.
+        :class:`~vehicle_passenger.nodes.pipeline.Pipeline`, calls this too): the chunk
+        interval, the owners of the model parameters."""
+        self.follower.poll()
         if self.writer is not None and not self.writer.failed and not self.writer.closed:
             try:
                 self.writer.tick()

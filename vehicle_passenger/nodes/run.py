@@ -20,7 +20,7 @@ from vehicle_passenger.interfaces import SAMPLE_TOPICS
 from vehicle_passenger.model.parameters import Parameters
 from vehicle_passenger.monitoring import OK, level_name
 from vehicle_passenger.nodes.signals import StopFlag
-from vehicle_passenger.nodes.pipeline import Pipeline, parameter_overrides
+from vehicle_passenger.nodes.pipeline import Pipeline
 from vehicle_passenger.nodes.recorder_node import RecorderNode
 
 #: Wall seconds between two status updates (tty) / two status lines (not a tty).
@@ -86,8 +86,9 @@ def execute(params: Parameters, settings: dict[str, Any], *, context=None,
         overrides = {**params.as_dict(), **settings}
         extra = []
         if record is not None:
-            extra.append(RecorderNode(context=context, parameter_overrides=parameter_overrides(
-                params.as_dict()) + [Parameter("path", value=str(record))]))
+            # (it follows the model parameters from the pipeline's nodes that own them)
+            extra.append(RecorderNode(context=context, parameter_overrides=[
+                Parameter("path", value=str(record))]))
         pipeline = Pipeline(context=context, overrides=overrides, impact_log=True,
                             extra_nodes=extra)
         line = StatusLine(status, pipeline)

@@ -167,6 +167,7 @@ class RecordingWriter:
         self.statistics = WriterStatistics()
         self.error: str | None = None
         self.closed = False
+        self._parameters_written = False
         self._clock = wall_clock
         self._topics: dict[str, tuple[TopicInfo, int]] = {}
         self._schemas: dict[str, int] = {}
@@ -233,6 +234,23 @@ class RecordingWriter:
         else:
             self.tick()
 
+    def add_parameters(self, parameters: Mapping[str, float]) -> None:
+        """Write the :data:`PARAMETERS_METADATA_NAME` record now (the recorder does once the
+        parameters' owners have answered; an offline writer passes ``parameters`` to the
+        constructor instead); synced at once.  A recording holds it at most once."""
+        self._check_usable()
+        if self._parameters_written:
+            raise RecordingError(f"{self.path}: the parameters are already in the recording")
+        self.sync()  # the messages so far in their chunk, then the record
+        self._guard("write", self._mcap.add_metadata, PARAMETERS_METADATA_NAME,
+                    {str(k): repr(float(v)) for k, v in parameters.items()})
+        self._parameters_written = True
+        self._guard("write", self._flush_and_sync)
+
+    @property
+    def parameters_written(self) -> bool:
+        return self._parameters_written
+
     def tick(self) -> bool:
         """Close the chunk in progress if it is older than ``chunk_interval``; True if it did."""
         if (self._chunk_started is not None and not self.failed and not self.closed
@@ -287,6 +305,7 @@ class RecordingWriter:
         if parameters:
             self._mcap.add_metadata(PARAMETERS_METADATA_NAME,
                                     {str(k): repr(float(v)) for k, v in parameters.items()})
+            self._parameters_written = True
         self._flush_and_sync()
         if self.bag_dir is not None:
             self._write_bag_metadata()
