@@ -161,8 +161,10 @@ def test_a_node_restarted_mid_run_and_a_recorder_started_first(graph, tmp_path):
         took = _flowing(probe, spin)
         assert took < FLOW_TIMEOUT, (name, _message(probe, "terrain_node: pacing"),
                                      _message(probe, "passenger_node: input"))
-    pacing = probe.statuses["terrain_node: pacing"][2]
-    assert int(pacing["resyncs"]) >= 2, pacing  # the window restarted, it did not stall
+    # the window restarted at each restart, it did not stall (the pacing status is published
+    # at 1 Hz: wait for the one after the second restart)
+    resyncs = lambda: int(probe.statuses["terrain_node: pacing"][2]["resyncs"])  # noqa: E731
+    assert spin(lambda: resyncs() >= 2, STATUS_TIMEOUT), probe.statuses["terrain_node: pacing"]
     _stopped_cleanly(graph, [*NODES, "recorder_node"], signal.SIGINT, signal.SIGINT)
     rec = load(recording, progress=False)
     assert rec.complete and rec.road["t"][0] == 0.0  # from sample 0
