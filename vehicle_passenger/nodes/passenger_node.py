@@ -25,7 +25,7 @@ import math
 
 from vehicle_passenger.interfaces import (CHASSIS_INPUTS, CHASSIS_JOINTS, IMPACTS_TOPIC,
                                           IMU_TOPIC, PASSENGER_JOINTS, PASSENGER_TOPIC)
-from vehicle_passenger.messages import TimeBase, impact_to_msg, imu_pitch, stamp_seconds
+from vehicle_passenger.messages import TimeBase, impact_to_msg, imu_pitch
 from vehicle_passenger.model.parameters import ParameterError
 from vehicle_passenger.model.streaming import StreamingPassenger
 from vehicle_passenger.monitoring import ModelHealth
@@ -81,8 +81,7 @@ class PassengerNode(ModelNode):
         """One ``vehicle/state`` message (CDR bytes)."""
         chassis = self._chassis_codec.decode(data)
         self._take(chassis.sec, chassis.nanosec,
-                   (stamp_seconds(chassis.sec, chassis.nanosec), chassis.names,
-                    chassis.position, chassis.velocity))
+                   (chassis.time, chassis.names, chassis.position, chassis.velocity))
 
     def _take(self, sec: int, nanosec: int, sample: tuple) -> None:
         """One chassis sample stamped ``sec``, ``nanosec``: ``sample`` = (t, names, position,

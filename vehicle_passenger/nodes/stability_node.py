@@ -40,7 +40,7 @@ from vehicle_passenger.interfaces import (CHASSIS_INPUTS, CHASSIS_JOINTS, EXCITA
                                           MARGIN_COLUMNS, MARGIN_KINDS, MARGIN_TOPIC,
                                           ORBIT_COLUMNS, ORBITS_TOPIC)
 from vehicle_passenger.messages import (TimeBase, impact_from_msg, imu_pitch, seconds_to_stamp,
-                                        stamp_seconds, stamp_to_seconds)
+                                        stamp_to_seconds)
 from vehicle_passenger.model.forced import same_excitation
 from vehicle_passenger.monitoring import OK, ImpactGate
 from vehicle_passenger.monitoring.orbit import MAX_RECENT, OrbitMonitor
@@ -158,8 +158,7 @@ class StabilityNode(ModelNode):
     def _on_chassis(self, data: bytes) -> None:
         """One ``vehicle/state`` message (CDR bytes)."""
         chassis = self._chassis_codec.decode(data)
-        self._take((stamp_seconds(chassis.sec, chassis.nanosec), chassis.names,
-                    chassis.position, chassis.velocity))
+        self._take((chassis.time, chassis.names, chassis.position, chassis.velocity))
 
     def _on_imu(self, msg) -> None:
         pitch = imu_pitch(msg)

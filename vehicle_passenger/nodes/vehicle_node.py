@@ -14,7 +14,6 @@ samples outside :data:`ROAD_ENVELOPE` or stamped beyond
 from __future__ import annotations
 
 from vehicle_passenger.interfaces import CHASSIS_JOINTS, CHASSIS_TOPIC, ROAD_JOINTS, ROAD_TOPIC
-from vehicle_passenger.messages import stamp_seconds
 from vehicle_passenger.model.streaming import StreamingVehicle, all_finite
 from vehicle_passenger.monitoring import ModelHealth
 from vehicle_passenger.monitoring.plausibility import ROAD_ENVELOPE
@@ -70,8 +69,7 @@ class VehicleNode(ModelNode):
             x, psi, dx, dpsi = state
             self._state.publish(road.sec, road.nanosec, (x, psi), (dx, dpsi))
 
-        sample = (stamp_seconds(road.sec, road.nanosec), road.names, road.position,
-                  road.velocity)
+        sample = (road.time, road.names, road.position, road.velocity)
         self.take_sample(self.gate, self.health, sample, "road", step, publish, self._reset)
 
     def _reset(self) -> None:

@@ -15,6 +15,8 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from vehicle_passenger.messages import stamp_seconds
+
 ENCAPSULATION_LE = b"\x00\x01"
 
 
@@ -36,8 +38,7 @@ def serialized_stamp(data: bytes) -> float | None:
     ns = serialized_stamp_ns(data)
     if ns is None:
         return None
-    sec, nanosec = divmod(ns, 1_000_000_000)
-    return sec + nanosec / 1e9
+    return stamp_seconds(*divmod(ns, 1_000_000_000))
 
 
 class _Cursor:
@@ -163,6 +164,11 @@ class JointStateSample(NamedTuple):
     names: Sequence[str]
     position: Sequence[float]
     velocity: Sequence[float]
+
+    @property
+    def time(self) -> float:
+        """The stamp in seconds (:func:`~vehicle_passenger.messages.stamp_seconds`)."""
+        return stamp_seconds(self.sec, self.nanosec)
 
 
 class JointStateCodec:
