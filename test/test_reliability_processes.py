@@ -142,9 +142,11 @@ def test_every_node_in_its_own_process_survives_a_killed_vehicle_node(colcon_ins
                     and "1 gaps" in status("passenger_node: input")[1], 15.0), \
             status("passenger_node: input")
         assert spin(lambda: status("terrain_node: pacing")[2].get("resyncs", "0") != "0", 15.0)
-        assert spin(lambda: status("recorder: gaps")[0] == WARN, 15.0), \
+        # (the recorder marks each stream's gap as its first new sample arrives, in whatever
+        # order the streams arrive: wait for the status that names the chassis stream)
+        assert spin(lambda: status("recorder: gaps")[0] == WARN
+                    and "/vehicle/state" in status("recorder: gaps")[1], 15.0), \
             status("recorder: gaps")
-        assert "/vehicle/state" in status("recorder: gaps")[1]
     finally:
         codes = graph.stop(lambda: spin(_recorder_caught_up(probe), DRAIN_TIMEOUT))
         executor.shutdown()
